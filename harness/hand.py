@@ -1,0 +1,280 @@
+"""The one abstract ``Hand``: what the trial controller may ask of any SDH2, simulated or real.
+
+Like python-can's ``BusABC``, the public methods hold the policy (limit checks, bookkeeping,
+the grasp loop) and backends implement a few private primitives. Nothing reaches a backend's
+``_move`` that has not passed ``HandLimits.check_targets``; the real backend relies on this.
+
+Use a hand as a context manager: leaving the block by an exception powers the controllers off
+before the error travels on, which is the safety rule for the real hand.
+"""
+
+from __future__ import annotations
+
+import logging
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from harness import kinematics, sdh2
+from harness.errors import GraspError, HandLimitError
+from harness.spec import GraspSpec, SensorSpec
+from harness.tactile import PadReading, TactileFrame, summarise
+
+log = logging.getLogger(__name__)
+
+#: The axes Algorithm 1 moves: proximal and distal of fingers 0 and 2.
+GRASP_AXES = (1, 2, 5, 6)
+#: Axis 0 at 90 deg turns fingers 0 and 2 to face each other; the thumb folds away.
+TWO_FINGER_KNUCKLE_DEG = 90.0
+THUMB_PARKED_DEG = (-90.0, 0.0)
+
+
+@dataclass(frozen=True)
+class HandLimits:
+    """Joint (deg), velocity (deg/s) and current (A) limits, per SDH axis."""
+
+    min_deg: tuple[float, ...] = tuple(sdh2.MIN_DEG)
+    max_deg: tuple[float, ...] = tuple(sdh2.MAX_DEG)
+    vlim_deg_s: tuple[float, ...] = tuple(sdh2.VLIM_DEG_S)
+    max_current_a: float = sdh2.MAX_CURRENT_A
+
+    def check_targets(self, targets_deg: np.ndarray) -> np.ndarray:
+        targets = np.asarray(targets_deg, dtype=float)
+        if targets.shape != (sdh2.N_AXES,) or not np.all(np.isfinite(targets)):
+            raise HandLimitError(f"a target needs {sdh2.N_AXES} finite angles, got {targets_deg!r}")
+        lo, hi = np.asarray(self.min_deg), np.asarray(self.max_deg)
+        bad = np.flatnonzero((targets < lo - 1e-9) | (targets > hi + 1e-9))
+        if bad.size:
+            i = int(bad[0])
+            raise HandLimitError(f"axis {i} target {targets[i]:.3f} deg is outside {lo[i]:g}..{hi[i]:g} deg")
+        return targets
+
+    def check_velocities(self, velocities: np.ndarray) -> np.ndarray:
+        v = np.broadcast_to(np.asarray(velocities, dtype=float), (sdh2.N_AXES,)).copy()
+        if not np.all(np.isfinite(v)) or np.any(v <= 0):
+            raise HandLimitError(f"velocities must be positive and finite, got {velocities!r}")
+        bad = np.flatnonzero(v > np.asarray(self.vlim_deg_s) + 1e-9)
+        if bad.size:
+            i = int(bad[0])
+            raise HandLimitError(f"axis {i} velocity {v[i]:g} deg/s exceeds its limit {self.vlim_deg_s[i]:g} deg/s")
+        return v
+
+    def check_currents(self, currents: np.ndarray) -> np.ndarray:
+        c = np.broadcast_to(np.asarray(currents, dtype=float), (sdh2.N_AXES,)).copy()
+        if not np.all(np.isfinite(c)) or np.any(c < 0) or np.any(c > self.max_current_a + 1e-12):
+            raise HandLimitError(f"motor currents must be within 0..{self.max_current_a:g} A, got {currents!r}")
+        return c
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A contact on one of the two facing fingers, in the grasp plane (finger 0's base frame).
+
+    ``point`` is the undeformed pad surface at the tactile centroid; ``surface`` is the object
+    surface, found by moving ``indentation`` along the inward normal.
+    """
+
+    pad: PadReading
+    point: np.ndarray  # (2,) x, z
+    normal: np.ndarray  # (2,) outward pad normal
+    force_n: float
+
+    @property
+    def surface(self) -> np.ndarray:
+        return self.point - self.pad.indentation_m * self.normal
+
+
+@dataclass(frozen=True)
+class ContactPair:
+    """P1 on finger 0 (the paper's f1) and P2 on finger 2 (f2); either may be missing."""
+
+    p1: Contact | None
+    p2: Contact | None
+
+    @property
+    def complete(self) -> bool:
+        return self.p1 is not None and self.p2 is not None
+
+    @property
+    def force_n(self) -> float:
+        """F_i = (F1 + F2) / 2, eq. (6)."""
+        return 0.5 * (finger_force(self.p1) + finger_force(self.p2))
+
+
+def finger_force(contact: Contact | None) -> float:
+    return 0.0 if contact is None else contact.force_n
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    steps: int
+    angles_deg: np.ndarray
+    frame: TactileFrame
+    contacts: ContactPair
+
+
+@dataclass
+class HandClock:
+    """Time the real hand needs for what was asked of it: moves at their velocity, frames at the
+    sensor's rate. The simulator runs faster than this; the ratio is a benchmark figure."""
+
+    hand_s: float = 0.0
+    moves: int = 0
+    frames: int = 0
+
+    def add_move(self, start: np.ndarray, target: np.ndarray, velocity: np.ndarray) -> None:
+        self.hand_s += float(np.max(np.abs(np.asarray(target) - start) / velocity))
+        self.moves += 1
+
+    def add_frame(self, frame_rate_hz: float) -> None:
+        self.hand_s += 1.0 / frame_rate_hz
+        self.frames += 1
+
+
+class Hand(ABC):
+    """An SDH2. Angles in degrees, SDH axis order (see ``harness.sdh2``)."""
+
+    #: Registry name of the backend (``sim``, ``real``).
+    backend: str = "abstract"
+
+    def __init__(self, sensor: SensorSpec | None = None, limits: HandLimits | None = None):
+        self.sensor = sensor or SensorSpec()
+        self.limits = limits or HandLimits()
+        self.clock = HandClock()
+        self.velocity_deg_s = np.full(sdh2.N_AXES, sdh2.DEFAULT_VELOCITY_DEG_S)
+        self._last_target: np.ndarray | None = None
+
+    # -- public API ---------------------------------------------------------------------------
+    def joint_angles(self) -> np.ndarray:
+        """Measured angles of the seven axes (deg)."""
+        return np.asarray(self._read_angles(), dtype=float)
+
+    def move(self, targets_deg: np.ndarray, velocity_deg_s: np.ndarray | float | None = None) -> np.ndarray:
+        """Move all seven axes to ``targets_deg`` and wait; returns the angles reached.
+
+        Targets and velocities are checked against the limits first; nothing is sent otherwise.
+        """
+        targets = self.limits.check_targets(targets_deg)
+        velocity = self.limits.check_velocities(self.velocity_deg_s if velocity_deg_s is None else velocity_deg_s)
+        start = self._last_target if self._last_target is not None else self.joint_angles()
+        self._move(targets, velocity)
+        self._last_target = targets
+        self.clock.add_move(start, targets, velocity)
+        return self.joint_angles()
+
+    def set_velocity(self, velocity_deg_s: np.ndarray | float) -> None:
+        self.velocity_deg_s = self.limits.check_velocities(velocity_deg_s)
+
+    def set_current_limits(self, currents_a: np.ndarray | float) -> None:
+        self._set_currents(self.limits.check_currents(currents_a))
+
+    def read_tactile(self) -> TactileFrame:
+        """One tactile frame of all six pads, with hand-frame centroids at the current angles."""
+        values, time_s = self._read_tactile_values()
+        poses = kinematics.pad_link_poses(self.joint_angles())
+        self.clock.add_frame(self.sensor.frame_rate_hz)
+        return summarise(values, self.sensor, poses, time_s)
+
+    def contact_points(self, frame: TactileFrame | None = None) -> ContactPair:
+        """P1 (finger 0) and P2 (finger 2) in finger 0's base frame, from a tactile frame."""
+        frame = frame or self.read_tactile()
+        return ContactPair(_finger_contact(frame, 0), _finger_contact(frame, 2))
+
+    @classmethod
+    def open(cls, spec, seed: int = 0, **options) -> "Hand":
+        """Make a hand of this backend for a trial spec; ``options`` are backend-specific."""
+        raise NotImplementedError(f"backend {cls.backend} cannot be opened")
+
+    def present_object(self, model) -> None:
+        """The experimenter holds ``model`` between fingers 0 and 2 (Algorithm 1 starts here).
+
+        On the real hand a person does this, so the default does nothing; the simulator places
+        the object and preshapes the fingers around it.
+        """
+
+    def let_go(self) -> None:
+        """The experimenter lets go once the grasp holds the object (default: nothing to do)."""
+
+    def prepare_two_finger_grasp(self, open_deg: tuple[float, float] = (-30.0, 30.0)) -> np.ndarray:
+        """Turn axis 0 so fingers 0 and 2 face each other and fold the thumb out of the way."""
+        q = np.array([TWO_FINGER_KNUCKLE_DEG, open_deg[0], open_deg[1], *THUMB_PARKED_DEG, open_deg[0], open_deg[1]])
+        return self.move(q)
+
+    def close_until(self, grasp: GraspSpec) -> GraspResult:
+        """Algorithm 1, lines 1-5: close fingers 0 and 2 by delta-theta until F_i >= F^d.
+
+        Each step adds delta-theta to both proximal joints and ``distal_ratio`` * delta-theta to
+        both distal joints. Raises ``GraspError`` when ``max_close_steps`` pass without reaching
+        the force, or when a joint limit stops the closing.
+        """
+        step = np.zeros(sdh2.N_AXES)
+        step[[1, 5]] = grasp.delta_theta_deg
+        step[[2, 6]] = grasp.delta_theta_deg * grasp.distal_ratio
+        target = self._last_target if self._last_target is not None else self.joint_angles()
+        for i in range(1, grasp.max_close_steps + 1):
+            target = target + step
+            if np.any(target > np.asarray(self.limits.max_deg)):
+                raise GraspError("the fingers closed to their joint limits without reaching the grasp force")
+            angles = self.move(target)
+            frame = self.read_tactile()
+            contacts = self.contact_points(frame)
+            if contacts.force_n >= grasp.force_desired_n:
+                log.info("grasp reached %.2f N after %d steps", contacts.force_n, i)
+                return GraspResult(i, angles, frame, contacts)
+        raise GraspError(f"no grasp: F_i stayed below {grasp.force_desired_n:g} N for {grasp.max_close_steps} steps")
+
+    def power_off(self) -> None:
+        """Power the joint controllers off; safe to call at any time, more than once."""
+        self._power(False)
+
+    def close(self) -> None:
+        """Release the backend's resources (the real hand is powered off first)."""
+        self._close()
+
+    def __enter__(self) -> "Hand":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        try:
+            if exc_type is not None:
+                log.warning("powering the hand off after %s", exc_type.__name__)
+                self.power_off()
+        finally:
+            self.close()
+
+    # -- what a backend implements ------------------------------------------------------------
+    @abstractmethod
+    def _read_angles(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def _move(self, targets_deg: np.ndarray, velocity_deg_s: np.ndarray) -> None: ...
+
+    @abstractmethod
+    def _read_tactile_values(self) -> tuple[list[np.ndarray], float]: ...
+
+    @abstractmethod
+    def _power(self, on: bool) -> None: ...
+
+    def _set_currents(self, currents_a: np.ndarray) -> None:
+        """Backends without current control (the simulator) accept and ignore the limits."""
+
+    def _close(self) -> None:
+        pass
+
+
+def _finger_contact(frame: TactileFrame, finger: int) -> Contact | None:
+    """The finger's contact: its distal pad if touched, else its proximal pad; force of both."""
+    distal, proximal = frame.distal(finger), frame.proximal(finger)
+    pad = distal if distal.in_contact else proximal if proximal.in_contact else None
+    if pad is None:
+        return None
+    point = kinematics.grasp_plane(pad.centroid_hand)
+    normal = sdh2.grasp_from_palm(pad.normal_hand + sdh2.GRASP_ORIGIN)[[0, 2]]
+    normal = normal / np.linalg.norm(normal)
+    return Contact(pad, point, normal, distal.force_n + proximal.force_n)
+
+
+def with_limits(hand: Hand, **changes) -> HandLimits:
+    """A copy of the hand's limits with some fields changed (e.g. from the controller's vlim)."""
+    return replace(hand.limits, **changes)

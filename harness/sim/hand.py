@@ -1,0 +1,124 @@
+"""The ``sim`` backend: the SDH2 in PyBullet, with ray-cast tactile pads.
+
+Randomness is passed in: one ``SeedSequence`` from the trial's seed is split into independent
+streams for the sensor (noise, dead cells) and the placement (orientation, height), so the same
+seed gives the same trial bit for bit on one machine, and changing the sensor noise does not
+move the object.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from harness import sdh2
+from harness.errors import HandError
+from harness.hand import Hand
+from harness.recognition.models import ObjectModel
+from harness.sim.objects import PlanarPose, SimObject, prism_geometry
+from harness.sim.placement import Placement, plan_placement
+from harness.sim.tactile_rays import RayTactile
+from harness.sim.world import World
+from harness.spec import TrialSpec
+
+#: Angles (deg) at start-up: axis 0 at 0, fingers straight, as the real hand powers up.
+HOME_DEG = np.zeros(sdh2.N_AXES)
+#: Substeps allowed for a large move to settle (a 90 deg turn of axis 0 needs about 0.5 s).
+MAX_SETTLE_SUBSTEPS = 480
+SETTLE_TOLERANCE_DEG = 0.05
+
+
+class SimHand(Hand):
+    backend = "sim"
+
+    def __init__(self, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False):
+        spec = (spec or TrialSpec()).validate()
+        super().__init__(spec.sensor)
+        self.spec = spec
+        self.seed = int(seed)
+        sensor_seq, placement_seq = np.random.SeedSequence(self.seed).spawn(2)
+        self.placement_rng = np.random.default_rng(placement_seq)
+        self.world = World(spec.sim, spec.sensor, gui)
+        self.tactile = RayTactile(self.world, spec.sensor, np.random.default_rng(sensor_seq))
+        self.object: SimObject | None = None
+        self.placement: Placement | None = None
+        self.substeps = 0
+        self.world.reset_joints(HOME_DEG)
+
+    @classmethod
+    def open(cls, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False, **options) -> "SimHand":
+        if options:
+            raise HandError(f"the sim backend takes no option {sorted(options)[0]!r}")
+        return cls(spec, seed, gui)
+
+    # -- the experimenter's part ----------------------------------------------------------------
+    def present_object(self, model: ObjectModel) -> Placement:
+        """Hold the object between fingers 0 and 2 (gravity off), fingers preshaped around it."""
+        if self.object is not None:
+            self.object.remove()
+            self.object = None
+        p = self.spec.placement
+        theta = np.radians(p.orientation_deg + self.placement_rng.uniform(-1, 1) * p.orientation_jitter_deg)
+        dz = self.placement_rng.uniform(-1, 1) * p.height_jitter_mm / 1000.0
+        placement = plan_placement(model.contour.points / 1000.0, float(theta), p, dz, self.spec.grasp.distal_ratio)
+        geometry = prism_geometry(model.contour, model.height_mm, self.spec.sim.object_mass_kg,
+                                  self.spec.sim.contour_points)
+        self.move(placement.preshape_deg)
+        self.world.set_gravity(False)
+        self.object = SimObject(self.world, geometry, placement.pose, self.spec.sim.object_mass_kg,
+                                self.spec.sim.friction)
+        self.placement = placement
+        return placement
+
+    def let_go(self) -> None:
+        """The experimenter lets go: gravity on, then let the grasp settle."""
+        self.world.set_gravity(True)
+        self._step(self.spec.placement.settle_steps)
+
+    def object_pose(self) -> PlanarPose | None:
+        """True pose of the object (the simulator's privilege; recorded to score estimates)."""
+        return None if self.object is None else self.object.pose()
+
+    def object_dropped(self) -> bool:
+        """The object fell out of the grasp: far below where it was placed, or touching nothing."""
+        if self.object is None or self.placement is None:
+            return False
+        pose = self.object.pose()
+        return pose.z < self.placement.pose.z - 0.03 or pose.tilt > np.radians(45)
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.substeps * self.spec.sim.timestep_s
+
+    # -- Hand primitives ------------------------------------------------------------------------
+    def _read_angles(self) -> np.ndarray:
+        return self.world.joint_angles()
+
+    def _move(self, targets_deg: np.ndarray, velocity_deg_s: np.ndarray) -> None:
+        if not self.world.powered:
+            raise HandError("the simulated hand is powered off")
+        self.world.command(targets_deg)
+        self._step(self.spec.sim.substeps_per_move)
+        extra = 0
+        while extra < MAX_SETTLE_SUBSTEPS and self._far_from(targets_deg):
+            self._step(self.spec.sim.substeps_per_move)
+            extra += self.spec.sim.substeps_per_move
+
+    def _far_from(self, targets_deg: np.ndarray) -> bool:
+        """Still moving towards a target no contact blocks (free axes only: a finger pressing on
+        the object stops short of its target by design)."""
+        if self.object is not None:
+            return False
+        return bool(np.max(np.abs(self.world.joint_angles() - targets_deg)) > SETTLE_TOLERANCE_DEG)
+
+    def _read_tactile_values(self) -> tuple[list[np.ndarray], float]:
+        return self.tactile.read(self.object), self.sim_time_s
+
+    def _power(self, on: bool) -> None:
+        self.world.power(on)
+
+    def _close(self) -> None:
+        self.world.close()
+
+    def _step(self, n: int) -> None:
+        self.world.step(n)
+        self.substeps += n

@@ -1,0 +1,130 @@
+"""A PyBullet world holding the SDH2 (and later an object): client, settings, joint map.
+
+One ``World`` owns one physics client (DIRECT, or GUI where a display exists), so several can
+live in one process (the nightly's workers each have their own). The hand is fixed at the
+origin, palm up; gravity points along the palm's -z.
+
+A second DIRECT client, the *ray world*, holds only the object's exact mesh, put at the object's
+pose before each tactile frame. Rays are cast there: in the physics world PyBullet pays for
+every hand collider along a ray even when the filter mask excludes it (9 us a ray against 0.6
+us). Self-collision inside the hand is off, as the fingers never reach each other in the
+two-finger pose; the hand is collision group 1, the object group 2.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pybullet as pb
+
+from harness import sdh2
+from harness.errors import BackendError
+from harness.sim.urdf_model import URDF_PATH
+from harness.spec import SensorSpec, SimSpec
+
+HAND_GROUP, OBJECT_GROUP = 1, 2
+
+
+class World:
+    """The physics client and the hand in it."""
+
+    def __init__(self, sim: SimSpec, sensor: SensorSpec, gui: bool = False):
+        self.sim = sim
+        self.sensor = sensor
+        self.client = _connect(gui)
+        self.ray_client = pb.connect(pb.DIRECT)
+        pb.resetSimulation(physicsClientId=self.client)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=sim.timestep_s, numSolverIterations=sim.solver_iterations,
+            deterministicOverlappingPairs=1, physicsClientId=self.client,
+        )
+        pb.setGravity(0, 0, 0, physicsClientId=self.client)
+        flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER
+        self.hand = pb.loadURDF(str(URDF_PATH), useFixedBase=True, flags=flags, physicsClientId=self.client)
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {}
+        for j in range(pb.getNumJoints(self.hand, physicsClientId=self.client)):
+            info = pb.getJointInfo(self.hand, j, physicsClientId=self.client)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j
+        self.axis_joints = [self.joint_index[name] for name in sdh2.URDF_JOINTS]
+        self.mimic_joint = self.joint_index[sdh2.MIMIC_JOINT]
+        self.torques = np.array([sdh2.TORQUE_KNUCKLE, sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL,
+                                 sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL, sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL])
+        self._configure_hand()
+        self.powered = True
+
+    # -- set-up -------------------------------------------------------------------------------
+    def _configure_hand(self) -> None:
+        c = self.client
+        for link in range(-1, pb.getNumJoints(self.hand, physicsClientId=c)):
+            pb.changeDynamics(self.hand, link, lateralFriction=self.sim.friction,
+                              contactStiffness=self.sensor.stiffness_n_per_m / self.sim.points_per_contact,
+                              contactDamping=self.sim.contact_damping / self.sim.points_per_contact,
+                              physicsClientId=c)
+            pb.setCollisionFilterGroupMask(self.hand, link, HAND_GROUP, 0xFF, physicsClientId=c)
+        # PyBullet ignores <mimic>: a gear constraint keeps finger_21 equal to the knuckle angle.
+        gear = pb.createConstraint(self.hand, self.joint_index["sdh_knuckle_joint"], self.hand, self.mimic_joint,
+                                   pb.JOINT_GEAR, [0, 0, 1], [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        pb.changeConstraint(gear, gearRatio=-1, maxForce=50, erp=0.2, physicsClientId=c)
+        pb.setJointMotorControl2(self.hand, self.mimic_joint, pb.VELOCITY_CONTROL, force=0, physicsClientId=c)
+
+    def reset_joints(self, q_deg: np.ndarray) -> None:
+        """Put the joints at ``q_deg`` at rest, outside the simulation (set-up only)."""
+        for joint, angle in zip(self.axis_joints, np.radians(q_deg)):
+            pb.resetJointState(self.hand, joint, float(angle), 0.0, physicsClientId=self.client)
+        pb.resetJointState(self.hand, self.mimic_joint, float(np.radians(q_deg[0])), 0.0, physicsClientId=self.client)
+        self.command(q_deg)
+
+    # -- running ------------------------------------------------------------------------------
+    def command(self, q_deg: np.ndarray) -> None:
+        """Position targets for the seven axes (the servos run during ``step``)."""
+        if not self.powered:
+            return
+        pb.setJointMotorControlArray(
+            self.hand, self.axis_joints, pb.POSITION_CONTROL, targetPositions=np.radians(q_deg).tolist(),
+            forces=self.torques.tolist(), positionGains=[self.sim.position_gain] * sdh2.N_AXES,
+            physicsClientId=self.client,
+        )
+
+    def power(self, on: bool) -> None:
+        """Powered off, the servos exert nothing: the fingers go limp as on the real hand."""
+        self.powered = on
+        if not on:
+            pb.setJointMotorControlArray(self.hand, self.axis_joints, pb.VELOCITY_CONTROL,
+                                         forces=[0.0] * sdh2.N_AXES, physicsClientId=self.client)
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            pb.stepSimulation(physicsClientId=self.client)
+
+    def set_gravity(self, on: bool) -> None:
+        pb.setGravity(0, 0, -self.sim.gravity if on else 0.0, physicsClientId=self.client)
+
+    def joint_angles(self) -> np.ndarray:
+        states = pb.getJointStates(self.hand, self.axis_joints, physicsClientId=self.client)
+        return np.degrees([s[0] for s in states])
+
+    def link_poses(self, links: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        """World rotation matrices (n, 3, 3) and origins (n, 3) of hand links (URDF frames)."""
+        states = pb.getLinkStates(self.hand, links, computeForwardKinematics=1, physicsClientId=self.client)
+        rotations = np.array([pb.getMatrixFromQuaternion(s[5]) for s in states]).reshape(-1, 3, 3)
+        return rotations, np.array([s[4] for s in states])
+
+    def close(self) -> None:
+        for client in (self.client, self.ray_client):
+            if client is not None:
+                try:
+                    pb.disconnect(physicsClientId=client)
+                except pb.error:
+                    pass
+        self.client = self.ray_client = None
+
+
+def _connect(gui: bool) -> int:
+    if gui:
+        if not os.environ.get("DISPLAY") and os.name != "nt":
+            raise BackendError("--gui needs a display (DISPLAY is not set); run without --gui")
+        return pb.connect(pb.GUI)
+    return pb.connect(pb.DIRECT)

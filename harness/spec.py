@@ -1,0 +1,213 @@
+"""Frozen specs: every number that shapes a trial, in values that can be stored and compared.
+
+A trial's resolved spec is stored as JSON with its record, so a result can always be traced back
+to the settings that made it. Specs are built from defaults, then a TOML file (``--config``), then
+command-line flags; unknown keys and wrong types are refused with a ``ConfigError``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping, TypeVar
+
+from harness.errors import ConfigError
+
+S = TypeVar("S")
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The tactile sensor model, honoured by the simulator and used to read the real pads.
+
+    Contact model (simulator): a ray per cell gives the signed penetration ``s`` of the object
+    into the undeformed pad surface. The elastic skin spreads load to neighbouring cells, so a
+    cell's share of the pad's load is ``w = spread * softplus(s / spread)`` normalised over the
+    pad; the pad's load is the normal force the physics engine's contact solver applies to that
+    pad. A cell's value is ``counts_per_newton * load * w``, then noise, quantisation to 12 bits,
+    the threshold and dead cells. A pad's summed value divided by ``counts_per_newton`` is its
+    normal force in newtons, which is the calibration both backends use.
+    """
+
+    counts_per_newton: float = 350.0
+    max_value: int = 4095
+    noise_counts: float = 3.0
+    dead_cell_fraction: float = 0.0
+    threshold_counts: int = 12
+    spread_m: float = 0.0004
+    ray_depth_in_m: float = 0.006
+    ray_depth_out_m: float = 0.0015
+    #: Pad stiffness (N per m of indentation): estimates the indentation from the measured force,
+    #: and sets the simulator's contact stiffness. A soft skin (1.9 mm at 3 N): one closing step
+    #: (0.38 mm) then adds ~0.6 N, and rho = 1 mm changes the grip by ~0.8 N.
+    stiffness_n_per_m: float = 1600.0
+    frame_rate_hz: float = 30.0
+
+    def validate(self) -> None:
+        _positive(self, "counts_per_newton", "spread_m", "ray_depth_in_m", "ray_depth_out_m",
+                  "stiffness_n_per_m", "frame_rate_hz")
+        _non_negative(self, "noise_counts", "threshold_counts")
+        if not 0.0 <= self.dead_cell_fraction < 1.0:
+            raise ConfigError("sensor.dead_cell_fraction must be in [0, 1)")
+        if not 0 < self.max_value <= 4095:
+            raise ConfigError("sensor.max_value must be in 1..4095 (12-bit cells)")
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """PyBullet settings; the values follow ``shared/sim-notes.md`` and our own measurements."""
+
+    timestep_s: float = 1.0 / 240.0
+    solver_iterations: int = 100
+    substeps_per_move: int = 24
+    contact_damping: float = 20.0
+    #: Bullet's soft contact is a spring per contact point. A prism lying across the fingertip
+    #: touches all of its collision spheres (``urdf_model.TIP_SPHERES_Y``), one point each, so
+    #: each point gets the pad stiffness divided by their number.
+    points_per_contact: int = 5
+    friction: float = 1.0
+    object_mass_kg: float = 0.2
+    position_gain: float = 0.1
+    gravity: float = 9.81
+    #: Contour points of the simulated prism (the ray target uses the exact contour).
+    contour_points: int = 64
+
+    def validate(self) -> None:
+        _positive(self, "timestep_s", "solver_iterations", "substeps_per_move", "object_mass_kg",
+                  "position_gain", "contour_points", "points_per_contact")
+        _non_negative(self, "contact_damping", "friction", "gravity")
+
+
+@dataclass(frozen=True)
+class PlacementSpec:
+    """How the simulated experimenter holds the object before the grasp (``harness.sim.placement``).
+
+    The object's orientation in the grasp plane is ``orientation_deg`` plus a seeded uniform
+    jitter of +-``orientation_jitter_deg``; its height is jittered by +-``height_jitter_mm``.
+    """
+
+    cradle_deg: float = 7.5
+    tip_contact_deg: float = 30.0
+    open_deg: float = 2.0
+    orientation_deg: float = 0.0
+    orientation_jitter_deg: float = 15.0
+    height_jitter_mm: float = 1.0
+    settle_steps: int = 240
+
+    def validate(self) -> None:
+        _positive(self, "tip_contact_deg")
+        _non_negative(self, "open_deg", "orientation_jitter_deg", "height_jitter_mm", "settle_steps")
+
+
+@dataclass(frozen=True)
+class GraspSpec:
+    """Algorithm 1, lines 1-5: close both fingers by ``delta_theta_deg`` until F_i >= F^d.
+
+    Table III's F^d = 20 uN is not a force the DSA pads can resolve (one count is ~3 mN); we use
+    3 N, the middle of the 2.7-4 N range that held objects without slip in ``sim-notes.md``.
+    """
+
+    delta_theta_deg: float = 0.25
+    force_desired_n: float = 3.0
+    max_close_steps: int = 400
+    #: Distal-joint change per step in units of delta-theta. Every joint varies by delta-theta
+    #: (Algorithm 1, line 3); with -1 the distal joint turns back as the proximal closes, so the
+    #: fingertip moves towards the object without turning (0.38 mm a step instead of 0.9 mm):
+    #: the contact lands where the tip was aimed and each step adds less than 25 % of F^d.
+    distal_ratio: float = -1.0
+
+    def validate(self) -> None:
+        _positive(self, "delta_theta_deg", "force_desired_n", "max_close_steps")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything that shapes one trial; stored as JSON with the trial's record."""
+
+    grasp: GraspSpec = field(default_factory=GraspSpec)
+    sensor: SensorSpec = field(default_factory=SensorSpec)
+    sim: SimSpec = field(default_factory=SimSpec)
+    placement: PlacementSpec = field(default_factory=PlacementSpec)
+
+    def validate(self) -> "TrialSpec":
+        for part in (self.grasp, self.sensor, self.sim, self.placement):
+            part.validate()
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def build(cls: type[S], values: Mapping[str, Any], where: str = "") -> S:
+    """Make a (nested) spec from a mapping, refusing unknown keys and values of the wrong type."""
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise ConfigError(f"unknown setting {where}{unknown[0]!r}; known: {', '.join(sorted(known))}")
+    kwargs = {}
+    default = cls()
+    for name, value in values.items():
+        current = getattr(default, name)
+        if dataclasses.is_dataclass(current):
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"setting {where}{name} must be a table")
+            kwargs[name] = build(type(current), value, f"{where}{name}.")
+        else:
+            kwargs[name] = _coerce(value, current, f"{where}{name}")
+    return cls(**kwargs)
+
+
+def load_trial_spec(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> TrialSpec:
+    """Defaults, then the TOML file at ``path``, then ``overrides`` (dotted keys allowed)."""
+    values: dict[str, Any] = {}
+    if path is not None:
+        try:
+            values = tomllib.loads(Path(path).read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"config file not found: {path}") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+    for key, value in (overrides or {}).items():
+        if value is None:
+            continue
+        node = values
+        *parents, leaf = key.split(".")
+        for parent in parents:
+            node = node.setdefault(parent, {})
+        node[leaf] = value
+    return build(TrialSpec, values).validate()
+
+
+def _coerce(value: Any, current: Any, name: str) -> Any:
+    if isinstance(current, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"setting {name} must be true or false")
+        return value
+    if isinstance(current, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"setting {name} must be a whole number")
+        return value
+    if isinstance(current, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"setting {name} must be a finite number")
+        return float(value)
+    if isinstance(current, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"setting {name} must be a string")
+        return value
+    return value
+
+
+def _positive(spec: Any, *names: str) -> None:
+    for name in names:
+        if not getattr(spec, name) > 0:
+            raise ConfigError(f"{type(spec).__name__}.{name} must be positive")
+
+
+def _non_negative(spec: Any, *names: str) -> None:
+    for name in names:
+        if getattr(spec, name) < 0:
+            raise ConfigError(f"{type(spec).__name__}.{name} must not be negative")

@@ -1,0 +1,127 @@
+"""A tactile frame as both backends deliver it: six pads of 12-bit cell values, summarised.
+
+A backend produces raw value matrices (one per pad, dead and non-live cells 0); ``summarise``
+turns them into what the controller needs per pad: contact mask, normal force, the sub-cell
+contact centroid (in pad coordinates, in the link frame and in the hand frame), the contact
+normal and an indentation estimate. Hand-frame quantities use the link poses the caller passes
+(the hand's kinematics at the frame's joint angles), so sim and real share this code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.pads import PADS, PadLayout
+from harness.spec import SensorSpec
+
+
+_ARANGE = np.arange(64, dtype=float)
+
+
+@dataclass(frozen=True)
+class PadReading:
+    """One pad's summary. Positions in metres; ``None`` where the pad has no contact."""
+
+    layout: PadLayout
+    values: np.ndarray  # (rows, cols) uint16
+    force_n: float
+    centroid_rc: np.ndarray | None  # fractional (row, col)
+    centroid_uv: np.ndarray | None  # (u, y) on the pad surface
+    centroid_link: np.ndarray | None  # (3,) link frame
+    normal_link: np.ndarray | None  # (3,) link frame, outward
+    centroid_hand: np.ndarray | None  # (3,) palm frame
+    normal_hand: np.ndarray | None
+    indentation_m: float
+
+    @property
+    def name(self) -> str:
+        return self.layout.name
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.values > 0
+
+    @property
+    def contact_cells(self) -> int:
+        return int(np.count_nonzero(self.values))
+
+    @property
+    def in_contact(self) -> bool:
+        return self.centroid_rc is not None
+
+
+@dataclass(frozen=True)
+class TactileFrame:
+    """Six pads in matrix order, with the time the frame was taken (s, backend clock)."""
+
+    pads: tuple[PadReading, ...]
+    time_s: float
+
+    def pad(self, name: str) -> PadReading:
+        for reading in self.pads:
+            if reading.name == name:
+                return reading
+        raise KeyError(name)
+
+    def distal(self, finger: int) -> PadReading:
+        return self.pads[2 * finger + 1]
+
+    def proximal(self, finger: int) -> PadReading:
+        return self.pads[2 * finger]
+
+    def values(self) -> list[np.ndarray]:
+        return [reading.values for reading in self.pads]
+
+
+def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
+                  link_pose: np.ndarray | None = None) -> PadReading:
+    """Summarise one pad's (rows, cols) values; ``link_pose`` is the link's 4x4 palm transform."""
+    if not np.any(values):
+        return PadReading(layout, np.zeros(values.shape, np.uint16), 0.0, None, None, None, None, None, None, 0.0)
+    values = np.where(layout.live_mask, values, 0).astype(np.uint16)
+    total = float(values.sum(dtype=np.int64))
+    force = total / sensor.counts_per_newton
+    if total <= 0.0:
+        return PadReading(layout, values, 0.0, None, None, None, None, None, None, 0.0)
+    weights = values.astype(float)
+    rc = np.array([weights.sum(axis=1) @ _ARANGE[: values.shape[0]], weights.sum(axis=0) @ _ARANGE[: values.shape[1]]]) / total
+    u = float(layout.row_u(rc[0]))
+    y = float(layout.col_y(rc[1]))
+    (px, pz), (nx, nz) = (a.ravel() for a in layout.surface(u))
+    centroid_link = np.array([px, y, pz])
+    normal_link = np.array([nx, 0.0, nz])
+    centroid_hand = normal_hand = None
+    if link_pose is not None:
+        centroid_hand = link_pose[:3, :3] @ centroid_link + link_pose[:3, 3]
+        normal_hand = link_pose[:3, :3] @ normal_link
+    return PadReading(layout, values, force, rc, np.array([u, y]), centroid_link, normal_link,
+                      centroid_hand, normal_hand, force / sensor.stiffness_n_per_m)
+
+
+def summarise(values: list[np.ndarray], sensor: SensorSpec, link_poses: np.ndarray | None,
+              time_s: float, layouts: tuple[PadLayout, ...] = PADS) -> TactileFrame:
+    """Summarise all pads; ``link_poses`` is (6, 4, 4) in matrix order or ``None``."""
+    readings = tuple(
+        summarise_pad(layout, v, sensor, None if link_poses is None else link_poses[i])
+        for i, (layout, v) in enumerate(zip(layouts, values))
+    )
+    return TactileFrame(readings, time_s)
+
+
+def pack_values(values: list[np.ndarray]) -> np.ndarray:
+    """All pads' values as one flat uint16 array in texel order (6x14 + 6x13 per finger = 486)."""
+    return np.concatenate([np.asarray(v, dtype=np.uint16).ravel() for v in values])
+
+
+def unpack_values(flat: np.ndarray, layouts: tuple[PadLayout, ...] = PADS) -> list[np.ndarray]:
+    """Inverse of ``pack_values``."""
+    out, start = [], 0
+    for layout in layouts:
+        n = layout.rows * layout.cols
+        out.append(np.asarray(flat[start:start + n], dtype=np.uint16).reshape(layout.rows, layout.cols))
+        start += n
+    if start != len(flat):
+        raise ValueError(f"expected {start} texels, got {len(flat)}")
+    return out

@@ -1,0 +1,44 @@
+"""Shared fixtures: a simulated hand per test (each owns its PyBullet clients) and small helpers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness.recognition.models import find_builtin
+from harness.spec import TrialSpec
+
+TABLE_II = ("cylinder", "ellipse", "object-1")
+
+
+@pytest.fixture
+def spec() -> TrialSpec:
+    return TrialSpec()
+
+
+@pytest.fixture
+def sim_hand(spec):
+    from harness.sim.hand import SimHand
+
+    hand = SimHand(spec, seed=1)
+    yield hand
+    hand.close()
+
+
+@pytest.fixture(scope="session")
+def models():
+    return {name: find_builtin(name) for name in TABLE_II}
+
+
+def run_cli(capsys, *argv):
+    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
+    from harness.cli import main
+
+    status = main(list(argv))
+    out = capsys.readouterr()
+    return status, out.out, out.err
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
