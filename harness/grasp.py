@@ -13,7 +13,7 @@ from harness.spec import TrialSpec
 
 def run_grasp(hand: Hand, model: ObjectModel, spec: TrialSpec) -> GraspResult:
     """Face fingers 0 and 2, have the object presented, close by delta-theta until F_i >= F^d."""
-    hand.prepare_two_finger_grasp()
+    hand.prepare_two_finger_grasp(spec.grasp)
     hand.present_object(model)
     return hand.close_until(spec.grasp)
 

@@ -196,25 +196,33 @@ class Hand(ABC):
     def let_go(self) -> None:
         """The experimenter lets go once the grasp holds the object (default: nothing to do)."""
 
-    def prepare_two_finger_grasp(self, open_deg: tuple[float, float] = (-30.0, 30.0)) -> np.ndarray:
-        """Turn axis 0 so fingers 0 and 2 face each other and fold the thumb out of the way."""
-        q = np.array([TWO_FINGER_KNUCKLE_DEG, open_deg[0], open_deg[1], *THUMB_PARKED_DEG, open_deg[0], open_deg[1]])
+    def prepare_two_finger_grasp(self, grasp: GraspSpec) -> np.ndarray:
+        """Turn axis 0 so fingers 0 and 2 face each other, open them to the preshape and fold the
+        thumb out of the way. The preshape does not depend on the object."""
+        proximal, distal = grasp.preshape_deg()
+        q = np.array([TWO_FINGER_KNUCKLE_DEG, proximal, distal, *THUMB_PARKED_DEG, proximal, distal])
         return self.move(q)
 
     def close_until(self, grasp: GraspSpec) -> GraspResult:
         """Algorithm 1, lines 1-5: close fingers 0 and 2 by delta-theta until F_i >= F^d.
 
-        Each step adds delta-theta to both proximal joints and ``distal_ratio`` * delta-theta to
-        both distal joints. Raises ``GraspError`` when ``max_close_steps`` pass without reaching
-        the force, or when a joint limit stops the closing.
+        Each step adds delta-theta to a finger's proximal joint and ``distal_ratio`` * delta-theta
+        to its distal joint. Our reading of line 3: a finger whose own pad force has reached F^d
+        stops closing while the other catches up, so the finger that touches first does not press
+        the object into the experimenter's hand; the grasp is done when F_i = (F1 + F2)/2 >= F^d.
+        Raises ``GraspError`` when ``max_close_steps`` pass without it, or at a joint limit.
         """
-        step = np.zeros(sdh2.N_AXES)
-        step[[1, 5]] = grasp.delta_theta_deg
-        step[[2, 6]] = grasp.delta_theta_deg * grasp.distal_ratio
+        steps = {finger: np.zeros(sdh2.N_AXES) for finger in (sdh2.FINGER0, sdh2.FINGER2)}
+        for finger, step in steps.items():
+            step[finger.proximal_axis] = grasp.delta_theta_deg
+            step[finger.distal_axis] = grasp.delta_theta_deg * grasp.distal_ratio
         target = self._last_target if self._last_target is not None else self.joint_angles()
+        contacts = ContactPair(None, None)
         for i in range(1, grasp.max_close_steps + 1):
-            target = target + step
-            if np.any(target > np.asarray(self.limits.max_deg)):
+            for finger, contact in ((sdh2.FINGER0, contacts.p1), (sdh2.FINGER2, contacts.p2)):
+                if finger_force(contact) < grasp.force_desired_n:
+                    target = target + steps[finger]
+            if np.any(target > np.asarray(self.limits.max_deg)) or np.any(target < np.asarray(self.limits.min_deg)):
                 raise GraspError("the fingers closed to their joint limits without reaching the grasp force")
             angles = self.move(target)
             frame = self.read_tactile()

@@ -85,21 +85,21 @@ class SimSpec:
 class PlacementSpec:
     """How the simulated experimenter holds the object before the grasp (``harness.sim.placement``).
 
-    The object's orientation in the grasp plane is ``orientation_deg`` plus a seeded uniform
-    jitter of +-``orientation_jitter_deg``; its height is jittered by +-``height_jitter_mm``.
+    Each fingertip meets the object ``cradle_deg`` below its widest point. The object's
+    orientation in the grasp plane is ``orientation_deg`` plus a seeded uniform jitter of
+    +-``orientation_jitter_deg``; its height is jittered by +-``height_jitter_mm``.
     """
 
     cradle_deg: float = 7.5
-    tip_contact_deg: float = 30.0
-    open_deg: float = 2.0
     orientation_deg: float = 0.0
     orientation_jitter_deg: float = 15.0
     height_jitter_mm: float = 1.0
+    #: The experimenter holds the object (gravity on) until the grasp takes it, up to this force.
+    hold_force_n: float = 20.0
     settle_steps: int = 240
 
     def validate(self) -> None:
-        _positive(self, "tip_contact_deg")
-        _non_negative(self, "open_deg", "orientation_jitter_deg", "height_jitter_mm", "settle_steps")
+        _non_negative(self, "orientation_jitter_deg", "height_jitter_mm", "settle_steps", "hold_force_n")
 
 
 @dataclass(frozen=True)
@@ -113,6 +113,12 @@ class GraspSpec:
     delta_theta_deg: float = 0.25
     force_desired_n: float = 3.0
     max_close_steps: int = 400
+    #: The preshape: proximal joints of fingers 0 and 2 at ``open_deg``, distal links at
+    #: ``tip_angle_deg`` from vertical. Closing keeps that angle (see ``distal_ratio``), so a
+    #: cradle contact (7.5 deg below the object's widest point) lands on the tip at 30 deg,
+    #: the middle of its four tactile rows.
+    open_deg: float = -45.0
+    tip_angle_deg: float = 22.5
     #: Distal-joint change per step in units of delta-theta. Every joint varies by delta-theta
     #: (Algorithm 1, line 3); with -1 the distal joint turns back as the proximal closes, so the
     #: fingertip moves towards the object without turning (0.38 mm a step instead of 0.9 mm):
@@ -121,6 +127,12 @@ class GraspSpec:
 
     def validate(self) -> None:
         _positive(self, "delta_theta_deg", "force_desired_n", "max_close_steps")
+        if not -90.0 <= self.open_deg <= 0.0 or not -90.0 <= self.tip_angle_deg - self.open_deg <= 90.0:
+            raise ConfigError("grasp.open_deg and grasp.tip_angle_deg must give a preshape within the joint limits")
+
+    def preshape_deg(self) -> tuple[float, float]:
+        """(proximal, distal) joint angles of the preshape."""
+        return self.open_deg, self.tip_angle_deg - self.open_deg
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ class SimHand(Hand):
         self.tactile = RayTactile(self.world, spec.sensor, np.random.default_rng(sensor_seq))
         self.object: SimObject | None = None
         self.placement: Placement | None = None
+        self._hold: int | None = None
         self.substeps = 0
         self.world.reset_joints(HOME_DEG)
 
@@ -52,26 +53,29 @@ class SimHand(Hand):
 
     # -- the experimenter's part ----------------------------------------------------------------
     def present_object(self, model: ObjectModel) -> Placement:
-        """Hold the object between fingers 0 and 2 (gravity off), fingers preshaped around it."""
+        """Hold the object between fingers 0 and 2 (gravity off) where closing from the current
+        preshape will cradle it (``harness.sim.placement``)."""
         if self.object is not None:
             self.object.remove()
-            self.object = None
+            self.object = self._hold = None
         p = self.spec.placement
         theta = np.radians(p.orientation_deg + self.placement_rng.uniform(-1, 1) * p.orientation_jitter_deg)
         dz = self.placement_rng.uniform(-1, 1) * p.height_jitter_mm / 1000.0
-        placement = plan_placement(model.contour.points / 1000.0, float(theta), p, dz, self.spec.grasp.distal_ratio)
+        placement = plan_placement(model.contour.points / 1000.0, float(theta), self.joint_angles(), p, dz)
         geometry = prism_geometry(model.contour, model.height_mm, self.spec.sim.object_mass_kg,
                                   self.spec.sim.contour_points)
-        self.move(placement.preshape_deg)
-        self.world.set_gravity(False)
+        self.world.set_gravity(True)
         self.object = SimObject(self.world, geometry, placement.pose, self.spec.sim.object_mass_kg,
                                 self.spec.sim.friction)
+        self._hold = self.object.hold(self.spec.placement.hold_force_n)
         self.placement = placement
         return placement
 
     def let_go(self) -> None:
-        """The experimenter lets go: gravity on, then let the grasp settle."""
-        self.world.set_gravity(True)
+        """The experimenter lets go; the grasp alone holds the object, then settles."""
+        if self._hold is not None:
+            self.object.release(self._hold)
+            self._hold = None
         self._step(self.spec.placement.settle_steps)
 
     def object_pose(self) -> PlanarPose | None:

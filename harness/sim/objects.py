@@ -163,6 +163,19 @@ class SimObject:
         rings = [np.column_stack([piece, np.full(len(piece), -h)]), np.column_stack([piece, np.full(len(piece), h)])]
         return np.vstack(rings) @ _rot_z(self.geometry.principal_angle)
 
+    def hold(self, max_force_n: float) -> int:
+        """The experimenter's hand: a fixed constraint keeping the object where it is, up to
+        ``max_force_n`` (so the fingers meet a held object, as in the paper's experiments)."""
+        c = self.world.client
+        position, q = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        constraint = pb.createConstraint(self.body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                         childFrameOrientation=q, physicsClientId=c)
+        pb.changeConstraint(constraint, maxForce=max_force_n, physicsClientId=c)
+        return constraint
+
+    def release(self, constraint: int) -> None:
+        pb.removeConstraint(constraint, physicsClientId=self.world.client)
+
     def world_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Palm-frame position and rotation of the object frame (not the inertial frame)."""
         position, q = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.world.client)
