@@ -50,7 +50,25 @@ def bench_tactile(frames: int = 2000) -> dict[str, float]:
     }
 
 
-BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile}
+def bench_trial(seed: int = 1) -> dict[str, float]:
+    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored."""
+    from harness.sim.hand import SimHand
+    from harness.trial import run_trial
+
+    spec = TrialSpec()
+    with SimHand(spec, seed=seed) as hand:
+        record = run_trial(hand, find_builtin("cylinder"), spec, seed)
+    return {
+        "trial_status": record.status,
+        "trial_steps": record.moves,
+        "trial_wall_s": round(record.wall_s, 3),
+        "trial_hand_s": round(record.hand_s, 3),
+        "trial_hand_over_wall": round(record.hand_s / record.wall_s, 2),
+        "trial_step_ms": round(1000 * record.wall_s / max(1, record.moves + record.grasp_steps), 3),
+    }
+
+
+BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial}
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:

@@ -146,40 +146,180 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
     _emit(report, as_json, human)
 
 
+def db_option(f):
+    return click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None,
+                        help="SQLite database (default: $HARNESS_DB, else objects_db/harness.sqlite).")(f)
+
+
+#: Flags that set one trial-spec value each (``--set`` reaches every other one).
+SPEC_FLAGS = {
+    "cycles": "manipulation.cycles", "delta_theta": "grasp.delta_theta_deg", "delta_alpha": "manipulation.delta_alpha_deg",
+    "rho": "manipulation.rho_mm", "force": "grasp.force_desired_n", "mu": "manipulation.mu",
+    "estimator": "manipulation.estimator",
+}
+
+
+def spec_options(f):
+    f = click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+                     help="Any spec value, e.g. --set manipulation.force_max_n=5 (repeatable).")(f)
+    f = click.option("--estimator", type=click.Choice(["rolling", "paper"]), default=None,
+                     help="Which alpha the trial reports (both are recorded).")(f)
+    f = click.option("--mu", type=float, default=None, help="Friction coefficient of the friction check.")(f)
+    f = click.option("--force", type=float, default=None, metavar="N", help="Desired grasp force F^d (N).")(f)
+    f = click.option("--rho", type=float, default=None, metavar="MM", help="Force regulation step of d (mm).")(f)
+    f = click.option("--delta-alpha", type=float, default=None, metavar="DEG", help="Desired rotation per step.")(f)
+    f = click.option("--delta-theta", type=float, default=None, metavar="DEG", help="Closing step of the grasp.")(f)
+    f = click.option("--cycles", type=int, default=None, help="ccw/cw cycles (default 3, as the paper).")(f)
+    return config_option(f)
+
+
+def _spec_from(config_path, settings, **flags):
+    from harness.session import resolve_spec
+
+    overrides = {SPEC_FLAGS[name]: value for name, value in flags.items() if value is not None}
+    for item in settings:
+        key, sep, raw = item.partition("=")
+        if not sep:
+            raise click.BadParameter(f"expected KEY=VALUE, got {item!r}", param_hint="--set")
+        overrides[key.strip()] = _parse_value(raw.strip())
+    return resolve_spec(config_path, overrides)
+
+
+def _parse_value(raw: str):
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw
+
+
 @cli.command()
 @object_options
 @backend_option
 @seed_option
-@config_option
+@spec_options
+@db_option
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
 @json_option
-def trial(object_name: str | None, object_file: str | None, backend: str, seed: int, config_path: str | None,
-          gui: bool, as_json: bool) -> None:
-    """Run a trial on an object: grasp it, roll it ccw and cw, recognise it.
+def trial(object_name, object_file, backend, seed, config_path, settings, cycles, delta_theta, delta_alpha, rho,
+          force, mu, estimator, db_path, gui, as_json) -> None:
+    """Run a trial: grasp the object, roll it ccw then cw until a limit, repeat, store it.
 
-    This version runs the grasp phase only (Algorithm 1, lines 1-5); the manipulation phase
-    is being built and the output says so.
+    Algorithm 1 of the paper with Table III's parameters; the record (every step's angles,
+    frames, contacts and estimates, and in sim the true pose) goes to the database.
 
     \b
     Example:
         harness trial --object cylinder
+        harness trial --object ellipse --seed 4 --cycles 1 --json
     """
-    from harness.grasp import grasp_report, run_grasp
-    from harness.session import open_hand, resolve_spec
+    from harness.db import open_db, resolve_path
+    from harness.progress import trial_progress
+    from harness.runner import TrialInterrupted, run_and_store
 
     model = _model(object_name, object_file)
-    spec = resolve_spec(config_path)
-    with open_hand(backend, spec, seed, gui=gui) as hand:
-        result = run_grasp(hand, model, spec)
-    report = {"object": model.name, "backend": backend, "seed": seed, "phase": "grasp only",
-              **grasp_report(result)}
+    spec = _spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
+                      rho=rho, force=force, mu=mu, estimator=estimator)
+    db = open_db(db_path)
+    try:
+        with trial_progress(spec.manipulation.cycles, enabled=not as_json) as on_step:
+            outcome = run_and_store(db, backend, model, spec, seed, on_step=on_step, gui=gui)
+    except TrialInterrupted as stop:
+        click.echo(f"harness: trial {stop.outcome.trial_id} interrupted; stored as aborted in {resolve_path(db_path)}",
+                   err=True)
+        raise click.exceptions.Exit(130)
+    report = outcome.report
+    _emit(report, as_json, lambda r: _table(f"Trial {r['trial_id']}", _trial_rows(r, resolve_path(db_path))))
 
-    def human(r):
-        click.echo("note: this build runs the grasp phase only; manipulation is not built yet", err=True)
-        _table("Trial (grasp phase)", [("object", r["object"]), ("F_i", f"{r['force_n']:.2f} N"),
-                                       ("steps", str(r["steps"]))])
 
-    _emit(report, as_json, human)
+def _trial_rows(r: dict, where) -> list[tuple[str, str]]:
+    def deg(key):
+        return "n/a" if r.get(key) is None else f"{r[key]:+.1f} deg"
+
+    rows = [("object", r["object"]), ("status", r["status"] + (f" ({r['message']})" if r.get("message") else "")),
+            ("steps", f"{r['steps']} moves, {r['cycles_completed']} cycles, {r['reversals']} reversals"),
+            ("rotation (estimate)", f"{deg('alpha_min_deg')} .. {deg('alpha_max_deg')}")]
+    if r.get("true_alpha_min_deg") is not None:
+        rows.append(("rotation (true)", f"{deg('true_alpha_min_deg')} .. {deg('true_alpha_max_deg')}"))
+        rows.append(("alpha error (RMS)", f"{r['alpha_error_rms_deg']:.2f} deg (eq. 8: {r['alpha_paper_error_rms_deg']:.1f})"))
+    rows.append(("time", f"{r['wall_s']:.1f} s here, {r['hand_s']:.1f} s on the real hand"))
+    rows.append(("stored", f"trial {r['trial_id']} in {where}"))
+    return rows
+
+
+@cli.command("trials")
+@click.option("--object", "object_name", default=None, metavar="NAME", help="Only trials of this object.")
+@click.option("--limit", type=int, default=None, help="At most this many, newest first.")
+@db_option
+@json_option
+def trials_command(object_name, limit, db_path, as_json) -> None:
+    """List stored trials, newest first.
+
+    \b
+    Example:
+        harness trials --object cylinder --limit 10
+    """
+    from harness.db import open_db
+    from harness.store import list_trials
+
+    rows = list_trials(open_db(db_path), object_name, limit)
+
+    def human(rows):
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title="Trials")
+        for col in ("id", "object", "backend", "seed", "status", "steps", "cycles", "alpha range", "error", "started"):
+            table.add_column(col)
+        for r in rows:
+            alpha = "" if r["alpha_min_deg"] is None else f"{r['alpha_min_deg']:+.1f}..{r['alpha_max_deg']:+.1f}"
+            err = "" if r["alpha_error_rms_deg"] is None else f"{r['alpha_error_rms_deg']:.2f}"
+            table.add_row(str(r["id"]), r["object"], r["backend"], str(r["seed"]), r["status"], str(r["steps"]),
+                          str(r["cycles_completed"]), alpha, err, r["started"])
+        Console().print(table)
+
+    _emit(rows, as_json, human)
+
+
+@cli.command()
+@click.argument("trial_id", type=int)
+@click.option("--steps", "with_steps", is_flag=True, help="Include every step (angles, contacts, estimates).")
+@db_option
+@json_option
+def show(trial_id, with_steps, db_path, as_json) -> None:
+    """Print one stored trial.
+
+    \b
+    Example:
+        harness show 1 --steps --json
+    """
+    from harness.db import open_db, resolve_path
+    from harness.store import load_trial
+
+    trial = load_trial(open_db(db_path), trial_id, with_steps=with_steps)
+    data = {k: v for k, v in trial.items() if k not in ("object_contour", "steps")}
+    if with_steps:
+        data["steps"] = [_jsonable(step) for step in trial["steps"]]
+
+    def human(d):
+        _table(f"Trial {d['id']}", _trial_rows({**d, "trial_id": d["id"]}, resolve_path(db_path)))
+
+    _emit(data, as_json, human)
+
+
+def _jsonable(step: dict) -> dict:
+    import numpy as np
+
+    out = {}
+    for key, value in step.items():
+        if key == "frame":
+            out["frame_nonzero"] = int(np.count_nonzero(value))
+        elif isinstance(value, np.ndarray):
+            out[key] = [round(float(v), 6) for v in value]
+        else:
+            out[key] = value
+    return out
 
 
 @cli.command()

@@ -79,10 +79,16 @@ class Contact:
     point: np.ndarray  # (2,) x, z
     normal: np.ndarray  # (2,) outward pad normal
     force_n: float
+    tangent: np.ndarray  # (2,) the pad surface's direction of growing u
 
     @property
     def surface(self) -> np.ndarray:
         return self.point - self.pad.indentation_m * self.normal
+
+    @property
+    def u(self) -> float:
+        """Arc coordinate of the contact on its pad (m)."""
+        return float(self.pad.centroid_uv[0])
 
 
 @dataclass(frozen=True)
@@ -114,17 +120,29 @@ class GraspResult:
     contacts: ContactPair
 
 
+def move_time_s(start: np.ndarray, target: np.ndarray, velocity: np.ndarray,
+                acceleration: np.ndarray = sdh2.ALIM_DEG_S2) -> float:
+    """Time of a move on the SDH2: each axis accelerates at its limit up to its velocity
+    (trapezoid, or triangle for short moves), and the move lasts as long as its slowest axis."""
+    distance = np.abs(np.asarray(target, dtype=float) - np.asarray(start, dtype=float))
+    v, a = np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float)
+    cruise = distance >= v * v / a
+    t = np.where(cruise, distance / v + v / a, 2.0 * np.sqrt(distance / a))
+    return float(t.max())
+
+
 @dataclass
 class HandClock:
-    """Time the real hand needs for what was asked of it: moves at their velocity, frames at the
-    sensor's rate. The simulator runs faster than this; the ratio is a benchmark figure."""
+    """Time the real hand needs for what was asked of it: moves at their velocity and
+    acceleration limits, frames at the sensor's rate. The simulator runs faster than this; the
+    ratio is a benchmark figure."""
 
     hand_s: float = 0.0
     moves: int = 0
     frames: int = 0
 
     def add_move(self, start: np.ndarray, target: np.ndarray, velocity: np.ndarray) -> None:
-        self.hand_s += float(np.max(np.abs(np.asarray(target) - start) / velocity))
+        self.hand_s += move_time_s(start, target, velocity)
         self.moves += 1
 
     def add_frame(self, frame_rate_hz: float) -> None:
@@ -195,6 +213,19 @@ class Hand(ABC):
 
     def let_go(self) -> None:
         """The experimenter lets go once the grasp holds the object (default: nothing to do)."""
+
+    def object_truth(self):
+        """The object's true planar pose where the backend knows it (the simulator); else None."""
+        return None
+
+    def object_dropped(self) -> bool:
+        """True when the backend knows the object has fallen (the simulator); else False."""
+        return False
+
+    @property
+    def last_target(self) -> np.ndarray | None:
+        """The last target that was sent (deg), or None before the first move."""
+        return None if self._last_target is None else self._last_target.copy()
 
     def prepare_two_finger_grasp(self, grasp: GraspSpec) -> np.ndarray:
         """Turn axis 0 so fingers 0 and 2 face each other, open them to the preshape and fold the
@@ -278,9 +309,15 @@ def _finger_contact(frame: TactileFrame, finger: int) -> Contact | None:
     if pad is None:
         return None
     point = kinematics.grasp_plane(pad.centroid_hand)
-    normal = sdh2.grasp_from_palm(pad.normal_hand + sdh2.GRASP_ORIGIN)[[0, 2]]
-    normal = normal / np.linalg.norm(normal)
-    return Contact(pad, point, normal, distal.force_n + proximal.force_n)
+    normal = _plane_direction(pad.normal_hand)
+    tangent = _plane_direction(pad.tangent_hand)
+    return Contact(pad, point, normal, distal.force_n + proximal.force_n, tangent)
+
+
+def _plane_direction(vector_palm: np.ndarray) -> np.ndarray:
+    """A palm-frame direction as a unit vector in the grasp plane."""
+    v = (vector_palm @ sdh2.GRASP_AXES)[[0, 2]]
+    return v / np.linalg.norm(v)
 
 
 def with_limits(hand: Hand, **changes) -> HandLimits:

@@ -62,7 +62,9 @@ class SimSpec:
 
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 100
-    substeps_per_move: int = 24
+    #: Physics steps after each move before the next frame (50 ms at 1/240 s): 24 changed no
+    #: figure of a trial but halved the speed; 6 steps of 1/120 s made some trials stall.
+    substeps_per_move: int = 12
     contact_damping: float = 20.0
     #: Bullet's soft contact is a spring per contact point. A prism lying across the fingertip
     #: touches all of its collision spheres (``urdf_model.TIP_SPHERES_Y``), one point each, so
@@ -72,8 +74,9 @@ class SimSpec:
     object_mass_kg: float = 0.2
     position_gain: float = 0.1
     gravity: float = 9.81
-    #: Contour points of the simulated prism (the ray target uses the exact contour).
-    contour_points: int = 64
+    #: Contour points of the simulated prism's hull (the ray target uses the exact contour). 48
+    #: points keep the facets within 0.09 mm of a 40 mm circle; narrow-phase cost grows with it.
+    contour_points: int = 48
 
     def validate(self) -> None:
         _positive(self, "timestep_s", "solver_iterations", "substeps_per_move", "object_mass_kg",
@@ -135,18 +138,58 @@ class GraspSpec:
         return self.open_deg, self.tip_angle_deg - self.open_deg
 
 
+ESTIMATORS = ("rolling", "paper")
+
+
+@dataclass(frozen=True)
+class ManipulationSpec:
+    """Algorithm 1, lines 6-21, with Table III's values (delta-alpha^d 1 deg, rho 1 mm).
+
+    F_min and F_max bracket F^d = 3 N wider than one rho step changes the grip (~0.8 N on our
+    1.6 N/mm pads), so regulation settles instead of hunting. ``mu`` is the friction
+    coefficient the controller assumes for its friction check (the simulator's is 1.0; a
+    controller should not rely on all of it). ``estimator`` chooses the alpha the trial reports:
+    ``rolling`` (``harness.rolling``) or ``paper`` (eq. 8); both are always recorded.
+    """
+
+    delta_alpha_deg: float = 1.0
+    rho_mm: float = 1.0
+    force_min_n: float = 2.0
+    force_max_n: float = 4.5
+    mu: float = 0.7
+    cycles: int = 3
+    max_steps: int = 3000
+    joint_margin_deg: float = 1.0
+    #: A contact this close to the outer edge of its pad's cells ends the direction: beyond,
+    #: the pad could no longer measure where it is (one cell pitch).
+    edge_margin_m: float = 0.0034
+    estimator: str = "rolling"
+
+    def validate(self) -> None:
+        _positive(self, "delta_alpha_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
+        _non_negative(self, "joint_margin_deg", "edge_margin_m")
+        if self.force_min_n >= self.force_max_n:
+            raise ConfigError("manipulation.force_min_n must be below force_max_n")
+        if self.estimator not in ESTIMATORS:
+            raise ConfigError(f"manipulation.estimator must be one of {', '.join(ESTIMATORS)}")
+
+
 @dataclass(frozen=True)
 class TrialSpec:
     """Everything that shapes one trial; stored as JSON with the trial's record."""
 
     grasp: GraspSpec = field(default_factory=GraspSpec)
+    manipulation: ManipulationSpec = field(default_factory=ManipulationSpec)
     sensor: SensorSpec = field(default_factory=SensorSpec)
     sim: SimSpec = field(default_factory=SimSpec)
     placement: PlacementSpec = field(default_factory=PlacementSpec)
 
     def validate(self) -> "TrialSpec":
-        for part in (self.grasp, self.sensor, self.sim, self.placement):
+        for part in (self.grasp, self.manipulation, self.sensor, self.sim, self.placement):
             part.validate()
+        m = self.manipulation
+        if not m.force_min_n < self.grasp.force_desired_n < m.force_max_n:
+            raise ConfigError("grasp.force_desired_n must lie between manipulation.force_min_n and force_max_n")
         return self
 
     def to_dict(self) -> dict[str, Any]:

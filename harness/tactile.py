@@ -34,6 +34,7 @@ class PadReading:
     centroid_hand: np.ndarray | None  # (3,) palm frame
     normal_hand: np.ndarray | None
     indentation_m: float
+    tangent_hand: np.ndarray | None = None  # (3,) palm frame, the direction of growing u
 
     @property
     def name(self) -> str:
@@ -92,12 +93,13 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
     (px, pz), (nx, nz) = (a.ravel() for a in layout.surface(u))
     centroid_link = np.array([px, y, pz])
     normal_link = np.array([nx, 0.0, nz])
-    centroid_hand = normal_hand = None
+    centroid_hand = normal_hand = tangent_hand = None
     if link_pose is not None:
         centroid_hand = link_pose[:3, :3] @ centroid_link + link_pose[:3, 3]
         normal_hand = link_pose[:3, :3] @ normal_link
+        tangent_hand = link_pose[:3, :3] @ np.array([-nz, 0.0, nx])  # the surface's d/du
     return PadReading(layout, values, force, rc, np.array([u, y]), centroid_link, normal_link,
-                      centroid_hand, normal_hand, force / sensor.stiffness_n_per_m)
+                      centroid_hand, normal_hand, force / sensor.stiffness_n_per_m, tangent_hand)
 
 
 def summarise(values: list[np.ndarray], sensor: SensorSpec, link_poses: np.ndarray | None,

@@ -86,8 +86,13 @@ def test_an_error_inside_the_block_powers_the_hand_off():
     assert hand.sent[-1] == ("power", False) and not hand.powered
 
 
-def test_hand_time_counts_moves_at_their_velocity_and_frames_at_the_sensor_rate():
+def test_hand_time_counts_moves_at_their_limits_and_frames_at_the_sensor_rate():
+    from harness.hand import move_time_s
+
     hand = RecordingHand()
     hand.move(np.array([40.0, 0, 0, 0, 0, 0, 0]), velocity_deg_s=20.0)
     hand.read_tactile()
-    assert hand.clock.hand_s >= 40.0 / 20.0 + 1.0 / 30.0 - 1e-9
+    # axis 0 accelerates at 5000 deg/s^2: 40 deg at 20 deg/s takes 40/20 + 20/5000 s
+    assert hand.clock.hand_s == pytest.approx(40.0 / 20.0 + 20.0 / 5000.0 + 1.0 / 30.0)
+    # a short move never reaches its velocity: a triangle, 2 sqrt(d / a)
+    assert move_time_s(np.zeros(7), np.array([0, 1.0, 0, 0, 0, 0, 0]), np.full(7, 40.0)) == pytest.approx(0.1)

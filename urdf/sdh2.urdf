@@ -38,7 +38,11 @@
     <inertial><origin xyz="0 0 0.0353170616" rpy="0 0 0"/><mass value="0.0929"/><inertia ixx="4.02424e-05" ixy="0" ixz="0" iyy="3.74552e-05" iyz="0" izz="1.11478e-05"/></inertial>
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry></collision>
+    <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 -0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 -0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
@@ -90,7 +94,11 @@
     <inertial><origin xyz="0 0 0.0353170616" rpy="0 0 0"/><mass value="0.0929"/><inertia ixx="4.02424e-05" ixy="0" ixz="0" iyy="3.74552e-05" iyz="0" izz="1.11478e-05"/></inertial>
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry></collision>
+    <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 -0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 -0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
@@ -138,7 +146,11 @@
     <inertial><origin xyz="0 0 0.0353170616" rpy="0 0 0"/><mass value="0.0929"/><inertia ixx="4.02424e-05" ixy="0" ixz="0" iyy="3.74552e-05" iyz="0" izz="1.11478e-05"/></inertial>
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry></collision>
+    <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
+    <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 -0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 -0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>

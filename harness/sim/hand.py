@@ -78,9 +78,11 @@ class SimHand(Hand):
             self._hold = None
         self._step(self.spec.placement.settle_steps)
 
-    def object_pose(self) -> PlanarPose | None:
+    def object_truth(self) -> PlanarPose | None:
         """True pose of the object (the simulator's privilege; recorded to score estimates)."""
         return None if self.object is None else self.object.pose()
+
+    object_pose = object_truth
 
     def object_dropped(self) -> bool:
         """The object fell out of the grasp: far below where it was placed, or touching nothing."""

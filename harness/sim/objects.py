@@ -3,8 +3,8 @@
 Two bodies stand for one object:
 
 * the **dynamic body**, a compound of convex prisms (exact convex pieces of the contour, see
-  ``decompose``), resampled to ``SimSpec.contour_points`` (64: the facets deviate from the
-  contour by under 0.1 mm, and narrow-phase cost grows with the vertex count). Bullet inflates
+  ``decompose``), resampled to ``SimSpec.contour_points`` (48: the facets deviate from a 40 mm
+  circle by under 0.1 mm, and narrow-phase cost grows with the vertex count). Bullet inflates
   convex hulls by their collision margin, so each piece is shrunk by that margin first: the
   surface that collides is the contour itself, with corners rounded by 1 mm.
 * the **ray proxy**, an exact triangle mesh of the prism (trimesh) in the world's separate ray

@@ -9,7 +9,7 @@ object's bounding box cannot hit it and are not cast, which changes no value and
 several times cheaper.
 
 The pad's load is the normal force PyBullet's solver applies at the contact points that fall on
-the pad's sensing area (between its outer cell edges). Soft contact (``contactStiffness``) gives
+the pad's sensing area: between its outer cell edges, plus one pitch of skin beyond them. Soft contact (``contactStiffness``) gives
 the penetration the rays measure, so indentation and force agree with what a compliant pad
 would show.
 """
@@ -98,7 +98,7 @@ class RayTactile:
             mine = pad_index == i
             u = PADS[i].u_of(local[mine][:, [0, 2]])
             lo, hi = PADS[i].u_range
-            on_pad = (u >= lo) & (u <= hi)
+            on_pad = (u >= lo - PADS[i].pitch) & (u <= hi + PADS[i].pitch)
             forces[i] = sum(c[9] for c, keep in zip((c for c, m in zip(contacts, mine) if m), on_pad) if keep)
         return forces
 

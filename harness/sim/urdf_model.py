@@ -123,19 +123,22 @@ def _joint(name, kind, parent, child, xyz, rpy=(0, 0, 0), axis=None, limit=None,
 
 
 def _distal_collision() -> list[Solid]:
-    """The distal link's flat part as a box, its rounded tip as a row of spheres on the tip axis.
+    """The distal pad as five columns across the finger: each a cylinder along the link (the
+    flat part) ending in a sphere on the tip axis (the rounded tip).
 
-    In the finger plane the spheres' outline is the tip's arc exactly. Why not the cylinder: a
-    prism lying across a cylinder (or box) is a line contact, for which Bullet's manifold holds
-    anywhere from 1 to 4 points, each a spring of the contact stiffness, so the pad's stiffness
-    would jump as points come and go. Bullet perturbs the smaller shape's orientation to find
-    more points, which leaves a sphere's contact where it is: each sphere holds one point, and a
-    prism across the tip touches all of them. Between spheres the surface dips 0.26 mm.
+    In the finger plane the outline is the pad's exactly: the flat face at the half thickness,
+    then the tip's arc. Why not a box and a cylinder: a prism lying across them is a line
+    contact, for which Bullet's manifold holds anywhere from 1 to 4 points, each a spring of the
+    contact stiffness, so the pad's stiffness would jump as points come and go. Across the
+    finger the columns are curved, so a prism meets each column at one point; Bullet's search
+    for more points turns the smaller shape about its own centre, which leaves a sphere's
+    contact, and a column's on a curved object, where it is. So a prism across the pad meets
+    five springs. Between columns the surface dips 0.26 mm.
     """
     flat = sdh2.L2 - sdh2.TIP_RADIUS
-    t, w = sdh2.HALF_THICKNESS, sdh2.FINGER_WIDTH
-    return [Solid("box", (2 * t, w, flat), (0.0, 0.0, flat / 2))] + [
-        Solid("sphere", (sdh2.TIP_RADIUS,), (0.0, y, flat)) for y in TIP_SPHERES_Y]
+    r = sdh2.TIP_RADIUS
+    return [Solid("cylinder", (r, flat), (0.0, y, flat / 2)) for y in TIP_SPHERES_Y] + [
+        Solid("sphere", (r,), (0.0, y, flat)) for y in TIP_SPHERES_Y]
 
 
 def _finger_solids() -> tuple[list[Solid], list[Solid]]:

@@ -1,0 +1,87 @@
+"""The SQLite database: where it is, opening it safely, and its schema as migrations.
+
+One file holds trial records and (from the recognition work) object models. Opening applies any
+pending migration (sqlite-utils ``Migrations``), switches to WAL so readers never block the
+writer, and sets a busy timeout so two processes that write at once wait for each other instead
+of failing. Every write happens inside ``with db.conn:`` (one transaction).
+
+Where: ``--db PATH``, else ``$HARNESS_DB``, else ``objects_db/harness.sqlite`` in the checkout.
+A path whose folder does not exist, or a file that is not a database, is a ``DatabaseError``.
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+from pathlib import Path
+
+import sqlite_utils
+from sqlite_utils import Migrations
+
+from harness.errors import DatabaseError
+
+DEFAULT_PATH = Path(__file__).resolve().parents[1] / "objects_db" / "harness.sqlite"
+BUSY_TIMEOUT_MS = 30_000
+
+migrations = Migrations("harness")
+
+
+@migrations()
+def m001_trials(db: sqlite_utils.Database) -> None:
+    db["trials"].create({
+        "id": int, "object": str, "backend": str, "seed": int, "spec": str, "code_version": str,
+        "started": str, "ended": str, "status": str, "message": str,
+        "steps": int, "cycles_completed": int, "reversals": int, "reversal_log": str,
+        "alpha_min_deg": float, "alpha_max_deg": float, "alpha_error_rms_deg": float,
+        "alpha_paper_error_rms_deg": float, "true_alpha_min_deg": float, "true_alpha_max_deg": float,
+        "grasp_steps": int, "grasp_force_n": float, "wall_s": float, "hand_s": float,
+        "object_contour": str, "object_height_mm": float,
+    }, pk="id")
+    db["trials"].create_index(["object"])
+    db["trials"].create_index(["started"])
+    columns = {"trial_id": int, "i": int, "direction": int, "event": str, "q": str, "q_cmd": str, "target": str,
+               "frame": bytes}
+    for name in ("p1x", "p1z", "p2x", "p2z", "s1x", "s1z", "s2x", "s2z", "n1x", "n1z", "n2x", "n2z", "u1", "u2",
+                 "d", "l1", "l2", "delta_alpha", "alpha", "delta_alpha_paper", "alpha_paper", "force", "f1", "f2",
+                 "hand_s", "true_x", "true_z", "true_theta"):
+        columns[name] = float
+    db["steps"].create(columns, pk=("trial_id", "i"), foreign_keys=[("trial_id", "trials", "id")])
+
+
+def _migrate(db: sqlite_utils.Database) -> None:
+    """Apply pending migrations. Two processes opening a new database at once can both see a
+    migration pending; the second then fails on what the first created, and simply re-checks."""
+    for attempt in range(3):
+        try:
+            migrations.apply(db)
+            return
+        except sqlite3.OperationalError as exc:
+            if "already exists" not in str(exc) or attempt == 2:
+                raise
+
+
+def resolve_path(path: str | os.PathLike | None = None) -> Path:
+    """The database file a command should use."""
+    if path is not None:
+        return Path(path)
+    env = os.environ.get("HARNESS_DB")
+    return Path(env) if env else DEFAULT_PATH
+
+
+def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
+    """Open (creating if needed) and migrate the database; raise ``DatabaseError`` if it can't be."""
+    target = resolve_path(path)
+    if not target.parent.is_dir():
+        raise DatabaseError(f"database folder does not exist: {target.parent}")
+    if target.exists() and target.is_dir():
+        raise DatabaseError(f"database path is a folder: {target}")
+    try:
+        conn = sqlite3.connect(str(target), timeout=BUSY_TIMEOUT_MS / 1000)
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+        conn.execute("PRAGMA journal_mode = WAL")
+        conn.execute("PRAGMA foreign_keys = ON")
+        db = sqlite_utils.Database(conn)
+        _migrate(db)
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
+    return db

@@ -1,0 +1,33 @@
+"""A progress bar on stderr while the fingers roll the object (rich), off for --json or no TTY."""
+
+from __future__ import annotations
+
+import sys
+from contextlib import contextmanager
+
+import numpy as np
+
+
+@contextmanager
+def trial_progress(cycles: int, enabled: bool = True):
+    """Yields an ``on_step`` callback: the bar counts reversals out of 2 x cycles."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[state]}"), TimeElapsedColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task("rolling", total=2 * cycles, state="grasp")
+        reversals = 0
+
+        def on_step(step):
+            nonlocal reversals
+            if step.event.startswith("reverse"):
+                reversals += 1
+            direction = "ccw" if step.direction > 0 else "cw"
+            bar.update(task, completed=reversals,
+                       state=f"step {step.index}  {direction}  alpha {np.degrees(step.alpha):+6.1f} deg")
+
+        yield on_step

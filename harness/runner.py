@@ -1,0 +1,44 @@
+"""One trial from start to storage: the library call behind ``harness trial`` (and the nightly).
+
+Open the hand, run Algorithm 1, store the record whatever its status, and return what a user is
+shown. An interrupted trial is stored first, then the interrupt goes on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import sqlite_utils
+
+from harness.session import open_hand
+from harness.spec import TrialSpec
+from harness.store import save_trial
+from harness.trial import StepRecord, TrialRecord, run_trial, summary
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    trial_id: int
+    record: TrialRecord
+    report: dict[str, Any]
+
+
+def run_and_store(db: sqlite_utils.Database, backend: str, model, spec: TrialSpec, seed: int,
+                  on_step: Callable[[StepRecord], None] | None = None, **options: Any) -> TrialOutcome:
+    with open_hand(backend, spec, seed, **options) as hand:
+        record = run_trial(hand, model, spec, seed, on_step)
+    trial_id = save_trial(db, record, model)
+    report = {"trial_id": trial_id, "object": record.object_name, "backend": record.backend, "seed": seed,
+              **summary(record), "message": record.message}
+    if record.interrupted:
+        raise TrialInterrupted(TrialOutcome(trial_id, record, report))
+    return TrialOutcome(trial_id, record, report)
+
+
+class TrialInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a trial, after its record was stored."""
+
+    def __init__(self, outcome: TrialOutcome):
+        super().__init__(f"trial {outcome.trial_id} interrupted and stored as aborted")
+        self.outcome = outcome

@@ -1,0 +1,329 @@
+"""Algorithm 1 written once against ``Hand``: grasp, then roll ccw and cw until the limits.
+
+No PyBullet, CAN or SQLite here: the controller drives a ``Hand`` and returns a ``TrialRecord``
+of plain values, which the runner stores and recognition reads.
+
+Each step (lines 7-20): read a tactile frame; P1, P2 from the distal pads' centroids and the
+kinematics (the tip's curvature included); d (eq. 1), G (eqs. 2-3), L1 and L2 (the contacts'
+arc displacements on the pads), delta-alpha by eq. (8) and by the rolling estimator; F_i and the
+force regulation of d_{i+1}; the next contact points on the circle of diameter d_{i+1} about G
+(eqs. 4-5); the friction check and the workspace check (inverse kinematics of each finger for
+the pad point now in contact, within the joint limits, and no contact heading into the last
+``edge_margin_m`` of its pad's sensing area, where it could no longer be measured); then move,
+or reverse.
+
+The commanded geometry (targets, d for regulation) uses the commanded joint angles at the
+measured contact locations: the pads are compliant, so commanding the measured d would let the
+grip go. The estimates use the measured angles and the object-surface contact points.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Callable
+
+import numpy as np
+
+from harness import equations as eq
+from harness import kinematics, sdh2
+from harness.errors import GraspError, HandError
+from harness.grasp import run_grasp
+from harness.hand import Contact, ContactPair, Hand
+from harness.rolling import ContactSample, PoseTracker
+from harness.spec import TrialSpec
+from harness.tactile import pack_values
+
+CCW, CW = 1, -1
+#: Which way a contact heads on its pad: the mean of its displacements over the last few moves
+#: in the current direction (near a pad's edge single steps wobble); below TREND_MIN_M, no way.
+TREND_MOVES = 5
+TREND_MOVES_MIN = 3
+TREND_MIN_M = 5e-5
+
+
+@dataclass
+class StepRecord:
+    """One pass of the loop: what was measured, estimated and decided."""
+
+    index: int
+    direction: int
+    event: str  # "move", or "reverse:<friction|workspace|edge|circle|proximal>"
+    q: np.ndarray  # measured angles (deg)
+    q_cmd: np.ndarray  # commanded angles before the step (deg)
+    frame: np.ndarray  # 486 uint16 texels, all pads
+    p1: np.ndarray  # pad-surface contact points (m), grasp frame
+    p2: np.ndarray
+    s1: np.ndarray  # object-surface contact points (m)
+    s2: np.ndarray
+    n1: np.ndarray  # outward pad normals
+    n2: np.ndarray
+    u1: float  # arc coordinates of the contacts on their pads (m)
+    u2: float
+    d: float
+    l1: float  # signed arc displacement on each pad since the last step (m)
+    l2: float
+    delta_alpha: float  # rolling estimator (rad)
+    alpha: float
+    delta_alpha_paper: float  # eq. (8)
+    alpha_paper: float
+    force: float
+    f1: float
+    f2: float
+    hand_s: float
+    true_pose: tuple[float, float, float] | None  # (x, z, theta) in sim
+    target: np.ndarray | None = None  # what was commanded after the step (deg), when it moved
+
+
+@dataclass
+class TrialRecord:
+    object_name: str
+    backend: str
+    seed: int
+    spec: TrialSpec
+    started: str
+    status: str = "running"
+    message: str = ""
+    ended: str = ""
+    steps: list[StepRecord] = field(default_factory=list)
+    grasp_steps: int = 0
+    grasp_force_n: float = 0.0
+    reversals: list[tuple[int, str]] = field(default_factory=list)
+    wall_s: float = 0.0
+    hand_s: float = 0.0
+    interrupted: bool = False  # Ctrl-C: the caller stores the record, then stops
+
+    @property
+    def moves(self) -> int:
+        return sum(1 for s in self.steps if s.event == "move")
+
+    @property
+    def cycles_completed(self) -> int:
+        return len(self.reversals) // 2
+
+
+class Stop(Exception):
+    """Raised inside the loop to end a trial with a status ('dropped', 'aborted')."""
+
+    def __init__(self, status: str, message: str):
+        super().__init__(message)
+        self.status = status
+
+
+def run_trial(hand: Hand, model, spec: TrialSpec, seed: int = 0,
+              on_step: Callable[[StepRecord], None] | None = None) -> TrialRecord:
+    """A whole trial: grasp, ccw/cw cycles, release. Never raises for a trial that went wrong:
+    the record's status says how it ended ('ok', 'dropped', 'aborted', 'error'). Ctrl-C ends it
+    as 'aborted' with ``interrupted`` set, the hand powered off; the caller stores it and stops."""
+    record = TrialRecord(model.name, hand.backend, seed, spec, _now())
+    start = time.perf_counter()
+    clock0 = hand.clock.hand_s
+    try:
+        grasp = run_grasp(hand, model, spec)
+        record.grasp_steps, record.grasp_force_n = grasp.steps, grasp.contacts.force_n
+        hand.let_go()
+        Controller(hand, spec, record, on_step).run()
+        record.status = "ok"
+        _release(hand, spec)
+    except Stop as stop:
+        record.status, record.message = stop.status, str(stop)
+        _release(hand, spec)
+    except GraspError as exc:
+        record.status, record.message = "error", f"grasp failed: {exc}"
+    except KeyboardInterrupt:
+        record.status, record.message, record.interrupted = "aborted", "interrupted", True
+        hand.power_off()
+    except HandError as exc:
+        record.status, record.message = "error", str(exc)
+        hand.power_off()
+    _finish(record, hand, start, clock0)
+    return record
+
+
+def _finish(record: TrialRecord, hand: Hand, start: float, clock0: float) -> None:
+    record.ended = _now()
+    record.wall_s = time.perf_counter() - start
+    record.hand_s = hand.clock.hand_s - clock0
+
+
+def _release(hand: Hand, spec: TrialSpec) -> None:
+    """Open the fingers back to the preshape (the object is the experimenter's again)."""
+    target = hand.last_target
+    if target is None:
+        return
+    proximal, distal = spec.grasp.preshape_deg()
+    target[[1, 5]], target[[2, 6]] = proximal, distal
+    hand.move(target)
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+class Controller:
+    """The manipulation loop (Algorithm 1, lines 6-21)."""
+
+    def __init__(self, hand: Hand, spec: TrialSpec, record: TrialRecord, on_step=None):
+        self.hand = hand
+        self.spec = spec
+        self.m = spec.manipulation
+        self.record = record
+        self.on_step = on_step
+        self.direction = CCW
+        self.alpha = 0.0
+        self.alpha_paper = 0.0
+        self.previous: tuple[ContactSample, ContactSample] | None = None
+        self.tracker: PoseTracker | None = None
+        self.stuck = 0
+        # per finger, per direction: the contact's recent displacements on its pad
+        self.trend = {f: {CCW: deque(maxlen=TREND_MOVES), CW: deque(maxlen=TREND_MOVES)} for f in (0, 2)}
+
+    def run(self) -> None:
+        for index in range(self.m.max_steps):
+            self.step(index)
+            if len(self.record.reversals) >= 2 * self.m.cycles:
+                return
+        raise Stop("aborted", f"no end after {self.m.max_steps} steps")
+
+    def step(self, index: int) -> None:
+        hand = self.hand
+        frame = hand.read_tactile()
+        q = hand.joint_angles()
+        q_cmd = hand.last_target
+        contacts = hand.contact_points(frame)
+        if hand.object_dropped() or not contacts.complete:
+            raise Stop("dropped", "the object left the grasp" if contacts.complete else "a finger lost its contact")
+        samples = (_sample(contacts.p1), _sample(contacts.p2))
+        l1 = l2 = delta = delta_paper = 0.0
+        d = eq.distance(contacts.p1.point, contacts.p2.point)
+        if self.previous is None:
+            self.tracker = PoseTracker.start(samples[0])
+        else:
+            (a1, a2), (b1, b2) = self.previous, samples
+            l1 = b1.u - a1.u if a1.pad == b1.pad else 0.0
+            l2 = b2.u - a2.u if a2.pad == b2.pad else 0.0
+            delta = self.tracker.advance(a1, a2, b1, b2)
+            delta_paper = eq.paper_delta_alpha(l1, l2, d, self.direction)
+            last = self.record.steps[-1] if self.record.steps else None
+            if last is not None and last.event == "move":  # a reversal moves nothing: its L is noise
+                for finger, l in ((0, l1), (2, l2)):
+                    self.trend[finger][last.direction].append(l)
+        self.alpha += delta
+        self.alpha_paper += delta_paper
+        self.previous = samples
+        step = StepRecord(
+            index=index, direction=self.direction, event="", q=q, q_cmd=q_cmd, frame=pack_values(frame.values()),
+            p1=contacts.p1.point, p2=contacts.p2.point, s1=samples[0].point, s2=samples[1].point,
+            n1=contacts.p1.normal, n2=contacts.p2.normal, u1=samples[0].u, u2=samples[1].u, d=d, l1=l1, l2=l2,
+            delta_alpha=delta, alpha=self.alpha, delta_alpha_paper=delta_paper, alpha_paper=self.alpha_paper,
+            force=contacts.force_n, f1=contacts.p1.force_n, f2=contacts.p2.force_n, hand_s=hand.clock.hand_s,
+            true_pose=_truth(hand),
+        )
+        target, reason = self.plan(contacts, q_cmd)
+        if target is None:
+            self.direction = -self.direction
+            self.record.reversals.append((index, reason))
+            step.event = f"reverse:{reason}"
+            self.stuck += 1
+            if self.stuck >= 2:
+                self.record.steps.append(step)
+                raise Stop("aborted", "neither direction can move (both at a limit)")
+        else:
+            self.stuck = 0
+            hand.move(target)
+            step.event, step.target = "move", target
+        self.record.steps.append(step)
+        if self.on_step is not None:
+            self.on_step(step)
+
+    def heading(self, finger: int) -> int:
+        """Which way the finger's contact heads on its pad in the current direction (+1 towards
+        the tip, -1 towards the joint, 0 unknown). Until the direction has a few moves of its
+        own, the contact is expected to go back the way it came in the other direction."""
+        own, other = self.trend[finger][self.direction], self.trend[finger][-self.direction]
+        if len(own) >= TREND_MOVES_MIN:
+            mean = sum(own) / len(own)
+        elif other:
+            mean = -sum(other) / len(other)
+        else:
+            return 0
+        return 0 if abs(mean) < TREND_MIN_M else int(np.sign(mean))
+
+    def plan(self, contacts: ContactPair, q_cmd: np.ndarray) -> tuple[np.ndarray | None, str]:
+        """Lines 12-15: the next targets, or the reason to reverse."""
+        m = self.m
+        placed = []
+        for finger, contact in ((sdh2.FINGER0, contacts.p1), (sdh2.FINGER2, contacts.p2)):
+            if contact.pad.layout.part != "distal":
+                return None, "proximal"
+            lo, hi = contact.pad.layout.u_range
+            heading = self.heading(finger.index)
+            if (heading > 0 and contact.u > hi - m.edge_margin_m) or (heading < 0 and contact.u < lo + m.edge_margin_m):
+                return None, "edge"
+            local, local_normal = (a.ravel() for a in contact.pad.layout.surface(contact.u))
+            _, distal = kinematics.finger_links_deg(finger, q_cmd)
+            placed.append((finger, local, local_normal, distal.to_grasp(local)))
+        p1_cmd, p2_cmd = placed[0][3], placed[1][3]
+        d_next = eq.distance(p1_cmd, p2_cmd) + eq.delta_d(contacts.force_n, m.force_min_n, m.force_max_n,
+                                                          m.rho_mm / 1000.0)
+        nxt = eq.next_contacts(p1_cmd, p2_cmd, d_next, np.radians(m.delta_alpha_deg), self.direction)
+        if nxt is None:
+            return None, "circle"
+        target = q_cmd.copy()
+        normals = []
+        for (finger, local, local_normal, _), point in zip(placed, nxt):
+            current = np.radians((q_cmd[finger.proximal_axis], q_cmd[finger.distal_axis]))
+            solution = kinematics.solve_point_ik(finger, local, point, tuple(current))
+            if solution is None or not kinematics.within_limits(finger, *solution, margin_deg=m.joint_margin_deg):
+                return None, "workspace"
+            target[finger.proximal_axis], target[finger.distal_axis] = np.degrees(solution)
+            _, distal = kinematics.finger_links(finger, *solution)
+            normals.append(distal.rotate(local_normal))
+        if not eq.within_friction_cone(normals[0], normals[1], nxt[0], nxt[1], m.mu):
+            return None, "friction"
+        return target, ""
+
+
+def _sample(contact: Contact) -> ContactSample:
+    return ContactSample(contact.surface, contact.tangent, contact.u, contact.pad.name)
+
+
+def _truth(hand: Hand) -> tuple[float, float, float] | None:
+    pose = hand.object_truth()
+    return None if pose is None else (pose.x, pose.z, pose.theta)
+
+
+def summary(record: TrialRecord) -> dict:
+    """The figures a trial is judged by (JSON-ready)."""
+    alpha = np.array([s.alpha for s in record.steps]) if record.steps else np.zeros(0)
+    alpha_paper = np.array([s.alpha_paper for s in record.steps]) if record.steps else np.zeros(0)
+    truth = [s.true_pose for s in record.steps]
+    out = {
+        "status": record.status,
+        "steps": record.moves,
+        "cycles_completed": record.cycles_completed,
+        "reversals": len(record.reversals),
+        "alpha_min_deg": _deg(alpha.min()) if alpha.size else None,
+        "alpha_max_deg": _deg(alpha.max()) if alpha.size else None,
+        "alpha_error_rms_deg": None,
+        "alpha_paper_error_rms_deg": None,
+        "true_alpha_min_deg": None,
+        "true_alpha_max_deg": None,
+        "grasp_force_n": round(record.grasp_force_n, 3),
+        "wall_s": round(record.wall_s, 3),
+        "hand_s": round(record.hand_s, 3),
+    }
+    if alpha.size and all(t is not None for t in truth):
+        true_alpha = np.unwrap(np.array([t[2] for t in truth]))
+        true_alpha = true_alpha - true_alpha[0]
+        out["alpha_error_rms_deg"] = _deg(np.sqrt(np.mean((alpha - true_alpha) ** 2)))
+        out["alpha_paper_error_rms_deg"] = _deg(np.sqrt(np.mean((alpha_paper - true_alpha) ** 2)))
+        out["true_alpha_min_deg"] = _deg(true_alpha.min())
+        out["true_alpha_max_deg"] = _deg(true_alpha.max())
+    return out
+
+
+def _deg(value: float) -> float:
+    return round(float(np.degrees(value)), 3)
