@@ -15,7 +15,7 @@ from importlib.metadata import entry_points
 from harness.errors import BackendError
 
 GROUP = "harness.backends"
-BUILTIN = {"sim": "harness.sim.hand:SimHand"}
+BUILTIN = {"sim": "harness.sim.hand:SimHand", "real": "harness.real.backend:RealHand"}
 
 
 def available() -> dict[str, str]:

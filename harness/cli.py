@@ -16,6 +16,7 @@ import click
 
 from harness import __version__
 from harness.errors import HarnessError
+from harness.real.commands import connection_options, emulate, hand
 
 log = logging.getLogger("harness")
 
@@ -113,10 +114,11 @@ def _model(object_name: str | None, object_file: str | None):
 @backend_option
 @seed_option
 @config_option
+@connection_options
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
 @json_option
 def grasp(object_name: str | None, object_file: str | None, backend: str, seed: int, config_path: str | None,
-          gui: bool, as_json: bool) -> None:
+          connection: dict, gui: bool, as_json: bool) -> None:
     """Run the grasp phase of Algorithm 1 (lines 1-5) and report the contacts.
 
     Fingers 0 and 2 turn to face each other, the object is presented between them, and both
@@ -131,7 +133,7 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
 
     model = _model(object_name, object_file)
     spec = resolve_spec(config_path)
-    with open_hand(backend, spec, seed, gui=gui) as hand:
+    with open_hand(backend, spec, seed, gui=gui, **connection) as hand:
         result = run_grasp(hand, model, spec)
     report = {"object": model.name, "backend": backend, "seed": seed, **grasp_report(result)}
 
@@ -200,10 +202,11 @@ def _parse_value(raw: str):
 @seed_option
 @spec_options
 @db_option
+@connection_options
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
 @json_option
 def trial(object_name, object_file, backend, seed, config_path, settings, cycles, delta_theta, delta_alpha, rho,
-          force, mu, estimator, db_path, gui, as_json) -> None:
+          force, mu, estimator, db_path, connection, gui, as_json) -> None:
     """Run a trial: grasp the object, roll it ccw then cw until a limit, repeat, store it.
 
     Algorithm 1 of the paper with Table III's parameters; the record (every step's angles,
@@ -213,6 +216,7 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     Example:
         harness trial --object cylinder
         harness trial --object ellipse --seed 4 --cycles 1 --json
+        harness trial --object cylinder --backend real --emulate
     """
     from harness.db import open_db, resolve_path
     from harness.progress import trial_progress
@@ -224,7 +228,7 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     db = open_db(db_path)
     try:
         with trial_progress(spec.manipulation.cycles, enabled=not as_json) as on_step:
-            outcome = run_and_store(db, backend, model, spec, seed, on_step=on_step, gui=gui)
+            outcome = run_and_store(db, backend, model, spec, seed, on_step=on_step, gui=gui, **connection)
     except TrialInterrupted as stop:
         click.echo(f"harness: trial {stop.outcome.trial_id} interrupted; stored as aborted in {resolve_path(db_path)}",
                    err=True)
@@ -339,6 +343,10 @@ def bench(only: tuple[str, ...], as_json: bool) -> None:
         raise HarnessError(f"unknown benchmark {unknown[0]!r}; known: {', '.join(benchmarks.BENCHES)}")
     results = benchmarks.run(only)
     _emit(results, as_json, lambda r: _table("harness bench (one core)", benchmarks.describe(r)))
+
+
+cli.add_command(hand)
+cli.add_command(emulate)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -277,7 +277,7 @@ class Hand(ABC):
     def __exit__(self, exc_type, exc, tb) -> None:
         try:
             if exc_type is not None:
-                log.warning("powering the hand off after %s", exc_type.__name__)
+                log.info("powering the hand off after %s", exc_type.__name__)
                 self.power_off()
         finally:
             self.close()
