@@ -100,13 +100,15 @@ def object_options(f):
     return click.option("--object", "object_name", default=None, metavar="NAME", help="Object model by name.")(f)
 
 
-def _model(object_name: str | None, object_file: str | None):
+def _model(db_path, object_name: str | None, object_file: str | None):
+    """The object to use: an enrolled model by name, or a contour file that is not enrolled."""
+    from harness.catalog import get_model
+    from harness.db import open_db
     from harness.recognition.contour_file import model_from_file
-    from harness.recognition.models import find_builtin
 
     if (object_name is None) == (object_file is None):
         raise click.UsageError("give exactly one of --object NAME or --object-file FILE")
-    return find_builtin(object_name) if object_file is None else model_from_file(object_file)
+    return get_model(open_db(db_path), object_name) if object_file is None else model_from_file(object_file)
 
 
 @cli.command()
@@ -115,10 +117,12 @@ def _model(object_name: str | None, object_file: str | None):
 @seed_option
 @config_option
 @connection_options
+@click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None,
+              help="SQLite database of models (default: $HARNESS_DB, else objects_db/harness.sqlite).")
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
 @json_option
 def grasp(object_name: str | None, object_file: str | None, backend: str, seed: int, config_path: str | None,
-          connection: dict, gui: bool, as_json: bool) -> None:
+          connection: dict, db_path: str | None, gui: bool, as_json: bool) -> None:
     """Run the grasp phase of Algorithm 1 (lines 1-5) and report the contacts.
 
     Fingers 0 and 2 turn to face each other, the object is presented between them, and both
@@ -131,7 +135,7 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
     from harness.grasp import grasp_report, run_grasp
     from harness.session import open_hand, resolve_spec
 
-    model = _model(object_name, object_file)
+    model = _model(db_path, object_name, object_file)
     spec = resolve_spec(config_path)
     with open_hand(backend, spec, seed, gui=gui, **connection) as hand:
         result = run_grasp(hand, model, spec)
@@ -222,7 +226,7 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     from harness.progress import trial_progress
     from harness.runner import TrialInterrupted, run_and_store
 
-    model = _model(object_name, object_file)
+    model = _model(db_path, object_name, object_file)
     spec = _spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
                       rho=rho, force=force, mu=mu, estimator=estimator)
     db = open_db(db_path)
@@ -247,6 +251,12 @@ def _trial_rows(r: dict, where) -> list[tuple[str, str]]:
     if r.get("true_alpha_min_deg") is not None:
         rows.append(("rotation (true)", f"{deg('true_alpha_min_deg')} .. {deg('true_alpha_max_deg')}"))
         rows.append(("alpha error (RMS)", f"{r['alpha_error_rms_deg']:.2f} deg (eq. 8: {r['alpha_paper_error_rms_deg']:.1f})"))
+    if "recognized" in r:
+        found = r["recognized"] or "unknown"
+        detail = "" if r.get("score") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
+        rows.insert(1, ("recognised", found + detail))
+        if r.get("reconstruction_rms_mm") is not None:
+            rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))
     rows.append(("time", f"{r['wall_s']:.1f} s here, {r['hand_s']:.1f} s on the real hand"))
     rows.append(("stored", f"trial {r['trial_id']} in {where}"))
     return rows
@@ -345,6 +355,152 @@ def bench(only: tuple[str, ...], as_json: bool) -> None:
     _emit(results, as_json, lambda r: _table("harness bench (one core)", benchmarks.describe(r)))
 
 
+@cli.command()
+@click.argument("name")
+@click.option("--shape", "kind", default=None, metavar="KIND",
+              help="A built-in family: cylinder, ellipse, object-1, rounded-rect, polygon, superellipse, bean.")
+@click.option("--param", "params", multiple=True, metavar="K=V", help="A shape parameter in mm (repeatable).")
+@click.option("--contour", "contour_path", type=click.Path(dir_okay=False), default=None,
+              help="A contour CSV: columns x_mm,y_mm, one point a row, closed.")
+@click.option("--mesh", "mesh_path", type=click.Path(dir_okay=False), default=None,
+              help="An STL/OBJ/PLY mesh in mm, prism axis along z; its section is the contour.")
+@click.option("--section-z", type=float, default=None, metavar="MM", help="Where to section the mesh (default mid-height).")
+@click.option("--from-trial", "trial_id", type=int, default=None, metavar="ID", help="What a stored trial reconstructed.")
+@click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction for --from-trial.")
+@click.option("--height", "height_mm", type=float, default=None, metavar="MM", help="Prism height (default 100 mm).")
+@db_option
+@json_option
+def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, method, height_mm, db_path, as_json):
+    """Enrol an object model under NAME, from exactly one source.
+
+    \b
+    Example:
+        harness enroll wide-ellipse --shape ellipse --param a=40 --param b=28
+        harness enroll cup --mesh cup.stl --section-z 40
+        harness enroll felt --from-trial 12
+    """
+    from harness.catalog import add_model
+    from harness.db import open_db
+    from harness.recognition import enroll as make
+
+    sources = [x is not None for x in (kind, contour_path, mesh_path, trial_id)]
+    if sum(sources) != 1:
+        raise click.UsageError("give exactly one of --shape, --contour, --mesh, --from-trial")
+    if params and kind is None:
+        raise click.UsageError("--param goes with --shape")
+    db = open_db(db_path)
+    if kind is not None:
+        model = make.from_shape(name, kind, _params(params), height_mm)
+    elif contour_path is not None:
+        model = make.from_contour_file(name, contour_path, height_mm)
+    elif mesh_path is not None:
+        model = make.from_mesh(name, mesh_path, section_z, height_mm)
+    else:
+        model = _model_from_trial(db, name, trial_id, method, height_mm)
+    add_model(db, model)
+    row = {"name": model.name, "kind": model.kind, "params": model.params, "points": len(model.contour.points),
+           "height_mm": model.height_mm, "source": model.source}
+    _emit(row, as_json, lambda r: click.echo(f"enrolled {r['name']} ({r['kind']}, {r['points']} points, "
+                                             f"{r['height_mm']:g} mm high) from {r['source']}"))
+
+
+def _params(items: tuple[str, ...]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError:
+            raise click.BadParameter(f"expected K=V with a number, got {item!r}", param_hint="--param") from None
+        if not sep:
+            raise click.BadParameter(f"expected K=V, got {item!r}", param_hint="--param")
+    return out
+
+
+def _model_from_trial(db, name, trial_id, method, height_mm):
+    from harness.recognition import enroll as make
+    from harness.recognition.reconstruct import TrialSteps, reconstruct
+    from harness.recognition.signature import signature
+    from harness.spec import MatchSpec
+    from harness.store import load_trial
+
+    trial = load_trial(db, trial_id)
+    method = method or MatchSpec().method
+    if len(trial["steps"]) < 10:
+        raise HarnessError(f"trial {trial_id} has too few steps to reconstruct a shape")
+    sig = signature(reconstruct(TrialSteps.from_steps(trial["steps"]), method))
+    return make.from_reconstruction(name, trial_id, [sig.curve1, sig.curve2], method, height_mm)
+
+
+@cli.command("objects")
+@db_option
+@json_option
+def objects_command(db_path, as_json) -> None:
+    """List the enrolled object models.
+
+    \b
+    Example:
+        harness objects --json
+    """
+    from harness.catalog import list_models
+    from harness.db import open_db
+
+    rows = list_models(open_db(db_path))
+
+    def human(rows):
+        _table("Object models", [(r["name"], f"{r['kind']} {r['params'] or ''}  {r['width_mm']:g} x {r['depth_mm']:g} mm, "
+                                              f"{r['height_mm']:g} mm high  ({r['source']})") for r in rows])
+
+    _emit(rows, as_json, human)
+
+
+@cli.command()
+@click.argument("name")
+@db_option
+def forget(name, db_path) -> None:
+    """Remove an enrolled object model (stored trials keep their own copy of its contour).
+
+    \b
+    Example:
+        harness forget wide-ellipse
+    """
+    from harness.catalog import forget_model
+    from harness.db import open_db
+
+    forget_model(open_db(db_path), name)
+    click.echo(f"forgot {name}")
+
+
+@cli.command()
+@click.argument("trial_id", type=int)
+@click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction method.")
+@db_option
+@json_option
+def recognize(trial_id, method, db_path, as_json) -> None:
+    """Reconstruct and recognise a stored trial again, against today's models, without the hand.
+
+    \b
+    Example:
+        harness recognize 12 --method pose
+    """
+    from harness.db import open_db
+    from harness.recognize import recognize_stored
+    from harness.spec import MatchSpec
+
+    result = recognize_stored(open_db(db_path), trial_id, MatchSpec(), method)
+
+    def human(r):
+        rows = [("trial", str(r["trial_id"])), ("object", r["object"]), ("recognised", r["recognized"] or "unknown"),
+                ("method", r["method"])]
+        rows += [(f"candidate {k + 1}", f"{c['name']} score {c['score']:.2f} R^2 {c['r2']:.2f}")
+                 for k, c in enumerate(r["candidates"][:5])]
+        if r["reconstruction_rms_mm"] is not None:
+            rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS"))
+        _table("Recognition", rows)
+
+    _emit(result, as_json, human)
+
+
 cli.add_command(hand)
 cli.add_command(emulate)
 
@@ -358,8 +514,12 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
+    except click.UsageError as exc:
+        command = exc.ctx.command_path if exc.ctx is not None else "harness"
+        click.echo(f"harness: error: {exc.format_message()} (see '{command} --help')", err=True)
+        return exc.exit_code
     except click.ClickException as exc:
-        exc.show()
+        click.echo(f"harness: error: {exc.format_message()}", err=True)
         return exc.exit_code
     except click.exceptions.Abort:
         click.echo("harness: aborted", err=True)

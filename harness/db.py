@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import sqlite3
+import time
 from pathlib import Path
 
 import sqlite_utils
@@ -48,6 +49,37 @@ def m001_trials(db: sqlite_utils.Database) -> None:
     db["steps"].create(columns, pk=("trial_id", "i"), foreign_keys=[("trial_id", "trials", "id")])
 
 
+@migrations()
+def m002_step_pose(db: sqlite_utils.Database) -> None:
+    """The rolling estimator's object origin and the pads in contact, for reconstruction."""
+    for column, kind in (("est_x", float), ("est_z", float), ("pad1", str), ("pad2", str)):
+        db["steps"].add_column(column, kind)
+
+
+@migrations()
+def m003_models_and_results(db: sqlite_utils.Database) -> None:
+    """Object models, trial signatures and recognition results."""
+    db["models"].create({"name": str, "kind": str, "params": str, "contour": str, "height_mm": float,
+                         "source": str, "created": str}, pk="name")
+    db["signatures"].create({"trial_id": int, "method": str, "data": str, "created": str},
+                            pk=("trial_id", "method"), foreign_keys=[("trial_id", "trials", "id")])
+    db["results"].create({"id": int, "trial_id": int, "method": str, "recognized": str, "candidates": str,
+                          "reconstruction_rms_mm": float, "models_tested": int, "match_spec": str, "created": str},
+                         pk="id", foreign_keys=[("trial_id", "trials", "id")])
+    db["results"].create_index(["trial_id"])
+
+
+@migrations()
+def m004_table_ii_models(db: sqlite_utils.Database) -> None:
+    """Enrol the versioned Table II model files (objects_db/models/*.json) once, so a fresh
+    database recognises them at once; forgetting one later is not undone."""
+    from harness.catalog import model_row
+    from harness.recognition.models import builtin_models
+
+    for model in builtin_models().values():
+        db["models"].insert(model_row(model), ignore=True)
+
+
 def _migrate(db: sqlite_utils.Database) -> None:
     """Apply pending migrations. Two processes opening a new database at once can both see a
     migration pending; the second then fails on what the first created, and simply re-checks."""
@@ -75,13 +107,31 @@ def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
         raise DatabaseError(f"database folder does not exist: {target.parent}")
     if target.exists() and target.is_dir():
         raise DatabaseError(f"database path is a folder: {target}")
+    deadline = time.monotonic() + BUSY_TIMEOUT_MS / 1000
+    delay = 0.02
+    while True:
+        try:
+            return _open(target)
+        except sqlite3.OperationalError as exc:
+            # another process is creating or migrating the same file: wait for it
+            if "locked" not in str(exc) or time.monotonic() > deadline:
+                raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
+            time.sleep(delay)
+            delay = min(delay * 2, 0.5)
+        except sqlite3.DatabaseError as exc:
+            raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
+
+
+def _open(target: Path) -> sqlite_utils.Database:
+    conn = sqlite3.connect(str(target), timeout=BUSY_TIMEOUT_MS / 1000)
     try:
-        conn = sqlite3.connect(str(target), timeout=BUSY_TIMEOUT_MS / 1000)
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
-        conn.execute("PRAGMA journal_mode = WAL")
+        if conn.execute("PRAGMA journal_mode").fetchone()[0].lower() != "wal":
+            conn.execute("PRAGMA journal_mode = WAL")  # persistent: only the first opener sets it
         conn.execute("PRAGMA foreign_keys = ON")
         db = sqlite_utils.Database(conn)
         _migrate(db)
-    except sqlite3.DatabaseError as exc:
-        raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
-    return db
+        return db
+    except BaseException:
+        conn.close()
+        raise

@@ -11,6 +11,7 @@ from typing import Any, Callable
 
 import sqlite_utils
 
+from harness.recognize import MIN_STEPS, public, recognize_steps, store_result
 from harness.session import open_hand
 from harness.spec import TrialSpec
 from harness.store import save_trial
@@ -30,10 +31,22 @@ def run_and_store(db: sqlite_utils.Database, backend: str, model, spec: TrialSpe
         record = run_trial(hand, model, spec, seed, on_step)
     trial_id = save_trial(db, record, model)
     report = {"trial_id": trial_id, "object": record.object_name, "backend": record.backend, "seed": seed,
-              **summary(record), "message": record.message}
+              **summary(record), "message": record.message, **_recognition(db, trial_id, record, model, spec)}
     if record.interrupted:
         raise TrialInterrupted(TrialOutcome(trial_id, record, report))
     return TrialOutcome(trial_id, record, report)
+
+
+def _recognition(db, trial_id: int, record: TrialRecord, model, spec: TrialSpec) -> dict[str, Any]:
+    """Reconstruct and recognise a finished trial; a trial that did not end ``ok`` is not."""
+    empty = {"recognized": None, "score": None, "r2": None, "candidates": [], "reconstruction_rms_mm": None,
+             "method": spec.match.method}
+    if record.status != "ok" or len(record.steps) < MIN_STEPS:
+        return empty
+    truth = model.contour.points if record.steps[0].true_pose is not None else None
+    result = recognize_steps(db, record.steps, spec.match, true_contour_mm=truth)
+    store_result(db, trial_id, result, spec.match)
+    return public(result)
 
 
 class TrialInterrupted(KeyboardInterrupt):

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping, TypeVar
 
+import numpy as np
+
 from harness.errors import ConfigError
 
 S = TypeVar("S")
@@ -44,6 +46,19 @@ class SensorSpec:
     #: and sets the simulator's contact stiffness. A soft skin (1.9 mm at 3 N): one closing step
     #: (0.38 mm) then adds ~0.6 N, and rho = 1 mm changes the grip by ~0.8 N.
     stiffness_n_per_m: float = 1600.0
+    #: The distal pads' calibration: stiffness (N/m) against the contact's arc coordinate (mm),
+    #: interpolated linearly. The simulated pad has its nominal stiffness on the rounded tip and
+    #: is stiffer from where the flat part begins (Bullet meets more contact points there);
+    #: measured with ``python -m harness.sim.calibrate``, as a real pad would be calibrated.
+    distal_stiffness_map: tuple[tuple[float, float], ...] = (
+        (-31.0, 3700.0), (-3.0, 3700.0), (-1.0, 3100.0), (1.0, 2600.0), (3.0, 2250.0), (5.0, 1630.0), (14.0, 1570.0))
+
+    def stiffness_at(self, part: str, u_m: float) -> float:
+        """Stiffness (N/m) of a pad at arc coordinate ``u_m`` (the distal map, else nominal)."""
+        if part != "distal" or not self.distal_stiffness_map:
+            return self.stiffness_n_per_m
+        knots = np.array(self.distal_stiffness_map)
+        return float(np.interp(u_m * 1000.0, knots[:, 0], knots[:, 1]))
     frame_rate_hz: float = 30.0
 
     def validate(self) -> None:
@@ -54,6 +69,9 @@ class SensorSpec:
             raise ConfigError("sensor.dead_cell_fraction must be in [0, 1)")
         if not 0 < self.max_value <= 4095:
             raise ConfigError("sensor.max_value must be in 1..4095 (12-bit cells)")
+        knots = np.array(self.distal_stiffness_map, dtype=float).reshape(-1, 2)
+        if len(knots) and (np.any(np.diff(knots[:, 0]) <= 0) or np.any(knots[:, 1] <= 0)):
+            raise ConfigError("sensor.distal_stiffness_map needs increasing positions and positive stiffnesses")
 
 
 @dataclass(frozen=True)
@@ -175,6 +193,32 @@ class ManipulationSpec:
 
 
 @dataclass(frozen=True)
+class MatchSpec:
+    """Recognition tolerances (``harness.recognition.match``); stored with every result."""
+
+    spacing_mm: float = 1.0
+    arc_window_mm: float = 4.0
+    invariant_tol_mm: float = 2.0
+    point_tol_mm: float = 2.0
+    r2_min: float = 0.5
+    poly_degree: int = 4
+    placements_per_model: int = 2
+    shortlist_models: int = 12
+    shortlist_margin_mm: float = 2.0
+    flat_spread_mm: float = 0.3
+    fit_sigma_mm: float = 1.0
+    method: str = "paper"
+
+    def validate(self) -> None:
+        _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "point_tol_mm", "poly_degree",
+                  "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm")
+        if not 0.0 <= self.r2_min <= 1.0:
+            raise ConfigError("match.r2_min must be within 0..1")
+        if self.method not in ("paper", "pose"):
+            raise ConfigError("match.method must be 'paper' or 'pose'")
+
+
+@dataclass(frozen=True)
 class TrialSpec:
     """Everything that shapes one trial; stored as JSON with the trial's record."""
 
@@ -183,9 +227,10 @@ class TrialSpec:
     sensor: SensorSpec = field(default_factory=SensorSpec)
     sim: SimSpec = field(default_factory=SimSpec)
     placement: PlacementSpec = field(default_factory=PlacementSpec)
+    match: MatchSpec = field(default_factory=MatchSpec)
 
     def validate(self) -> "TrialSpec":
-        for part in (self.grasp, self.manipulation, self.sensor, self.sim, self.placement):
+        for part in (self.grasp, self.manipulation, self.sensor, self.sim, self.placement, self.match):
             part.validate()
         m = self.manipulation
         if not m.force_min_n < self.grasp.force_desired_n < m.force_max_n:

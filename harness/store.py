@@ -23,7 +23,7 @@ from harness.trial import StepRecord, TrialRecord, summary
 
 STEP_FIELDS = {
     "p1": ("p1x", "p1z"), "p2": ("p2x", "p2z"), "s1": ("s1x", "s1z"), "s2": ("s2x", "s2z"),
-    "n1": ("n1x", "n1z"), "n2": ("n2x", "n2z"),
+    "n1": ("n1x", "n1z"), "n2": ("n2x", "n2z"), "est_origin": ("est_x", "est_z"),
 }
 SCALARS = ("u1", "u2", "d", "l1", "l2", "delta_alpha", "alpha", "delta_alpha_paper", "alpha_paper", "force", "f1",
            "f2", "hand_s")
@@ -69,11 +69,12 @@ def _step_row(trial_id: int, step: StepRecord) -> dict[str, Any]:
            "frame": zlib.compress(np.asarray(step.frame, dtype="<u2").tobytes(), 6)}
     for name, (xk, zk) in STEP_FIELDS.items():
         value = getattr(step, name)
-        row[xk], row[zk] = float(value[0]), float(value[1])
+        row[xk], row[zk] = (None, None) if value is None else (float(value[0]), float(value[1]))
     for name in SCALARS:
         row[name] = float(getattr(step, name))
     truth = step.true_pose
     row["true_x"], row["true_z"], row["true_theta"] = truth if truth is not None else (None, None, None)
+    row["pad1"], row["pad2"] = step.pad1, step.pad2
     return row
 
 
@@ -109,5 +110,6 @@ def _decode_step(row: dict[str, Any]) -> dict[str, Any]:
         step[key] = None if step[key] is None else np.array(json.loads(step[key]))
     step["frame"] = np.frombuffer(zlib.decompress(step["frame"]), dtype="<u2")
     for name, (xk, zk) in STEP_FIELDS.items():
-        step[name] = np.array([step.pop(xk), step.pop(zk)])
+        x, z = step.pop(xk), step.pop(zk)
+        step[name] = None if x is None else np.array([x, z])
     return step

@@ -98,8 +98,9 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
         centroid_hand = link_pose[:3, :3] @ centroid_link + link_pose[:3, 3]
         normal_hand = link_pose[:3, :3] @ normal_link
         tangent_hand = link_pose[:3, :3] @ np.array([-nz, 0.0, nx])  # the surface's d/du
+    indentation = force / sensor.stiffness_at(layout.part, u)
     return PadReading(layout, values, force, rc, np.array([u, y]), centroid_link, normal_link,
-                      centroid_hand, normal_hand, force / sensor.stiffness_n_per_m, tangent_hand)
+                      centroid_hand, normal_hand, indentation, tangent_hand)
 
 
 def summarise(values: list[np.ndarray], sensor: SensorSpec, link_poses: np.ndarray | None,

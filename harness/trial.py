@@ -63,7 +63,7 @@ class StepRecord:
     u1: float  # arc coordinates of the contacts on their pads (m)
     u2: float
     d: float
-    l1: float  # signed arc displacement on each pad since the last step (m)
+    l1: float  # signed arc displacement of each contact on its pad since the last step (m)
     l2: float
     delta_alpha: float  # rolling estimator (rad)
     alpha: float
@@ -75,6 +75,9 @@ class StepRecord:
     hand_s: float
     true_pose: tuple[float, float, float] | None  # (x, z, theta) in sim
     target: np.ndarray | None = None  # what was commanded after the step (deg), when it moved
+    est_origin: np.ndarray | None = None  # the rolling estimator's object-frame origin (m)
+    pad1: str = ""  # the pads carrying the contacts
+    pad2: str = ""
 
 
 @dataclass
@@ -219,7 +222,7 @@ class Controller:
             n1=contacts.p1.normal, n2=contacts.p2.normal, u1=samples[0].u, u2=samples[1].u, d=d, l1=l1, l2=l2,
             delta_alpha=delta, alpha=self.alpha, delta_alpha_paper=delta_paper, alpha_paper=self.alpha_paper,
             force=contacts.force_n, f1=contacts.p1.force_n, f2=contacts.p2.force_n, hand_s=hand.clock.hand_s,
-            true_pose=_truth(hand),
+            true_pose=_truth(hand), est_origin=self.tracker.origin.copy(), pad1=samples[0].pad, pad2=samples[1].pad,
         )
         target, reason = self.plan(contacts, q_cmd)
         if target is None:

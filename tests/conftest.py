@@ -11,6 +11,12 @@ from harness.spec import TrialSpec
 TABLE_II = ("cylinder", "ellipse", "object-1")
 
 
+@pytest.fixture(autouse=True)
+def private_database(tmp_path, monkeypatch):
+    """Every test gets its own database unless it names one: the checkout's is never touched."""
+    monkeypatch.setenv("HARNESS_DB", str(tmp_path / "harness.sqlite"))
+
+
 @pytest.fixture
 def spec() -> TrialSpec:
     return TrialSpec()

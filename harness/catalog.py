@@ -1,0 +1,92 @@
+"""The model catalogue in the database: add, list, get, forget, and the search index over it.
+
+Models are stored as their contour (mm, counter-clockwise, centred) plus where they came from,
+so what the simulator builds and what the matcher compares are the same points. Writes are one
+transaction each; a name is unique, and adding a name that exists is an error, never an
+overwrite.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from datetime import datetime, timezone
+
+import numpy as np
+import sqlite_utils
+
+from harness.errors import DatabaseError, ObjectError
+from harness.recognition.models import ObjectModel, not_found
+from harness.recognition.shapes import make_contour
+
+
+def model_row(model: ObjectModel) -> dict:
+    return {"name": model.name, "kind": model.kind, "params": json.dumps(model.params),
+            "contour": json.dumps(np.round(model.contour.points, 5).tolist()), "height_mm": float(model.height_mm),
+            "source": model.source, "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+
+def _model(row: dict) -> ObjectModel:
+    contour = make_contour(np.array(json.loads(row["contour"])), row["name"])
+    return ObjectModel(row["name"], row["kind"], contour, row["height_mm"], json.loads(row["params"] or "{}"),
+                       row["source"] or "")
+
+
+def add_model(db: sqlite_utils.Database, model: ObjectModel) -> None:
+    if not model.name or any(c.isspace() for c in model.name):
+        raise ObjectError(f"model name {model.name!r} must be a non-empty word without spaces")
+    try:
+        with db.conn:
+            db["models"].insert(model_row(model))
+    except sqlite3.IntegrityError:
+        raise DatabaseError(f"a model named {model.name!r} is already enrolled; 'harness forget {model.name}' "
+                            "removes it") from None
+
+
+def get_model(db: sqlite_utils.Database, name: str) -> ObjectModel:
+    rows = list(db["models"].rows_where("name = ?", [name]))
+    if not rows:
+        raise not_found(name, model_names(db))
+    return _model(rows[0])
+
+
+def model_names(db: sqlite_utils.Database) -> list[str]:
+    return [row["name"] for row in db.query("select name from models order by name")]
+
+
+def list_models(db: sqlite_utils.Database) -> list[dict]:
+    out = []
+    for row in db["models"].rows_where(order_by="name"):
+        points = np.array(json.loads(row["contour"]))
+        span = np.ptp(points, axis=0)
+        out.append({"name": row["name"], "kind": row["kind"], "params": json.loads(row["params"] or "{}"),
+                    "points": len(points), "width_mm": round(float(span[0]), 2), "depth_mm": round(float(span[1]), 2),
+                    "height_mm": row["height_mm"], "source": row["source"], "created": row["created"]})
+    return out
+
+
+def forget_model(db: sqlite_utils.Database, name: str) -> None:
+    if name not in model_names(db):
+        raise not_found(name, model_names(db))
+    with db.conn:
+        db["models"].delete(name)
+
+
+def all_contours(db: sqlite_utils.Database) -> dict[str, np.ndarray]:
+    return {row["name"]: np.array(json.loads(row["contour"])) for row in db.query("select name, contour from models")}
+
+
+_INDEX_CACHE: dict = {}
+
+
+def model_index(db: sqlite_utils.Database, spacing_mm: float):
+    """The matcher's index over every enrolled model, rebuilt only when the catalogue changed."""
+    from harness.recognition.match import ModelIndex
+
+    stamp = tuple(db.execute("select count(*), max(created), group_concat(name) from models").fetchone())
+    key = (id(db.conn), spacing_mm)
+    cached = _INDEX_CACHE.get(key)
+    if cached is None or cached[0] != stamp:
+        cached = (stamp, ModelIndex.build(all_contours(db), spacing_mm))
+        _INDEX_CACHE[key] = cached
+    return cached[1]

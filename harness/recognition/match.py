@@ -1,0 +1,365 @@
+"""Matching a signature against every model (Section V), then the local comparison.
+
+For each model (and its mirror image: a prism put in the hand upside down shows the mirrored
+contour), each contour sample is tried as P1. P2 must lie about the f1 portion's arc length
+further along the contour (a window of ``arc_window_mm``), at a chord within
+``invariant_tol_mm`` of |P1P2|; both walking directions are tried. The rigid motion taking
+P1, P2 there must bring P3 and P4 near the contour (within twice ``point_tol_mm``: a short f1
+portion's noise turns the placement) and, once the placement is refined by least squares over
+all the reconstructed points, the six invariants must agree within ``invariant_tol_mm`` RMS:
+the f2 extremes fit too. That is the distance-invariant test, done for all models at once.
+
+Survivors (the best few placements per model) get the local comparison of the paper: the
+model's points between each pair of matched extremes are fitted by a polynomial (degree
+``poly_degree``, in the frame of the segment's chord) and the coefficient of determination R^2
+of the reconstructed boundary against that curve must reach ``r2_min`` on both portions. The
+comparison is local: each portion is first aligned on its own (a rigid least-squares fit to the
+model), since the two sides' reconstructions drift apart by up to a millimetre, which the
+invariant test has already bounded. A 20 mm arc of a 40 mm circle bows out only 1.2 mm, so
+with 0.3 mm of reconstruction noise the right model reaches R^2 ~ 0.6-0.9, while a model with
+the same extremes but another curve between them (Fig. 7c) goes far below zero; hence
+``r2_min = 0.5``. A portion that is nearly straight (points spread less than
+``flat_spread_mm``) has no meaningful R^2; there the test is that its residual RMS stays under
+``point_tol_mm / 2``.
+
+Score (0..1, higher is better): ``R2 * exp(-(fit_rms / fit_sigma_mm)^2)``, where R2 is the
+worse portion's and fit_rms the RMS distance of all reconstructed points to the model contour
+after a least-squares refinement of the placement. The best-scoring candidate is the result;
+no candidate means the object is unknown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harness.recognition.shapes import resample_closed
+from harness.recognition.signature import Signature, invariants_of
+from harness.spec import MatchSpec
+
+
+@dataclass(frozen=True)
+class Candidate:
+    name: str
+    score: float
+    r2: float
+    fit_rms_mm: float
+    invariant_rms_mm: float
+    mirrored: bool
+    rotation: float  # placement: model point = R(rotation) @ signature point + translation
+    translation: np.ndarray
+
+    def place(self, points_mm: np.ndarray) -> np.ndarray:
+        """Signature-frame points in the model's frame."""
+        c, s = np.cos(self.rotation), np.sin(self.rotation)
+        out = points_mm @ np.array([[c, s], [-s, c]]) + self.translation
+        return out * np.array([-1.0, 1.0]) if self.mirrored else out
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "score": round(self.score, 4), "r2": round(self.r2, 4),
+                "fit_rms_mm": round(self.fit_rms_mm, 4), "invariant_rms_mm": round(self.invariant_rms_mm, 4),
+                "mirrored": self.mirrored}
+
+
+@dataclass(frozen=True)
+class MatchResult:
+    recognized: str | None
+    candidates: tuple[Candidate, ...]
+    models_tested: int
+
+
+@dataclass
+class ModelIndex:
+    """Every model's contour resampled every ``spacing_mm``, stacked for vectorised search, with
+    a distance grid per model (so "is this point on the contour?" is a look-up) and a k-d tree
+    (for the refinement's nearest points). Mirrored copies are extra rows."""
+
+    names: list[str]
+    spacing_mm: float
+    contours: list[np.ndarray] = field(default_factory=list)  # per row (n_k, 2), CCW, mm
+    _stack: np.ndarray | None = None  # (rows, n_max, 2), NaN padded
+    _count: np.ndarray | None = None
+    _grids: "DistanceGrids | None" = None
+    _trees: list = field(default_factory=list)
+    _chords: np.ndarray | None = None  # (MAX_ARC_SAMPLES, rows, starts) float16: |c[i+k] - c[i]|
+    _diameter: np.ndarray | None = None  # (rows,)
+
+    @classmethod
+    def build(cls, models: dict[str, np.ndarray], spacing_mm: float = 1.0) -> "ModelIndex":
+        """From name -> contour points (mm)."""
+        from scipy.spatial import cKDTree
+
+        names, contours = [], []
+        for name, points in models.items():
+            pts = np.asarray(points, dtype=float)
+            n = max(16, int(round(_perimeter(pts) / spacing_mm)))
+            forward = resample_closed(pts, n)
+            mirrored = forward[::-1] * np.array([-1.0, 1.0])  # still counter-clockwise
+            names += [name, name]
+            contours += [forward, mirrored]
+        index = cls(names, spacing_mm, contours)
+        n_max = max((len(c) for c in contours), default=1)
+        index._stack = np.full((len(contours), n_max, 2), np.nan, dtype=np.float32)
+        for k, c in enumerate(contours):
+            index._stack[k, : len(c)] = c
+        index._count = np.array([len(c) for c in contours])
+        index._grids = DistanceGrids.build(contours)
+        index._trees = [cKDTree(c) for c in contours]
+        index._chords = _chord_table(index._stack, index._count)
+        index._diameter = np.array([_diameter(c) for c in contours])
+        return index
+
+    @property
+    def models(self) -> int:
+        return len(self.contours) // 2
+
+
+@dataclass
+class DistanceGrids:
+    """Per row, the distance from each cell of a 1 mm grid to the contour, flattened; stored in
+    0.1 mm steps as bytes (capped at 25.5 mm, far beyond any tolerance) to keep look-ups cheap."""
+
+    cell_mm: float
+    values: np.ndarray  # uint8, tenths of a millimetre, all rows' grids one after the other
+    base: np.ndarray  # (rows,) start of each row's grid in ``values``
+    origin: np.ndarray  # (rows, 2) grid origin (mm)
+    shape: np.ndarray  # (rows, 2) (nx, ny)
+
+    @classmethod
+    def build(cls, contours: list[np.ndarray], cell_mm: float = 1.0, pad_mm: float = 6.0) -> "DistanceGrids":
+        from scipy.ndimage import distance_transform_edt
+
+        grids, base, origins, shapes, offset = [], [], [], [], 0
+        for c in contours:
+            lo = c.min(axis=0) - pad_mm
+            nx, ny = (np.ceil((c.max(axis=0) + pad_mm - lo) / cell_mm).astype(int) + 1)
+            dense = resample_closed(c, 4 * len(c))
+            ij = np.clip(np.rint((dense - lo) / cell_mm).astype(int), 0, [nx - 1, ny - 1])
+            occupied = np.ones((nx, ny), dtype=bool)
+            occupied[ij[:, 0], ij[:, 1]] = False
+            grid = np.minimum(np.rint(distance_transform_edt(occupied, sampling=cell_mm) * 10), 255).astype(np.uint8)
+            grids.append(grid.ravel())
+            base.append(offset)
+            origins.append(lo)
+            shapes.append((nx, ny))
+            offset += grid.size
+        return cls(cell_mm, np.concatenate(grids), np.array(base), np.array(origins), np.array(shapes))
+
+    def distance(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Distance (mm, +-0.7 mm) from points (k, 2) to the contours of ``rows`` (k,)."""
+        ij = np.rint((points - self.origin[rows]) / self.cell_mm).astype(int)
+        inside = np.all((ij >= 0) & (ij < self.shape[rows]), axis=1)
+        ij = np.clip(ij, 0, self.shape[rows] - 1)
+        d = self.values[self.base[rows] + ij[:, 0] * self.shape[rows, 1] + ij[:, 1]] * 0.1
+        return np.where(inside, d, np.inf)
+
+
+def match(sig: Signature, index: ModelIndex, spec: MatchSpec | None = None) -> MatchResult:
+    spec = spec or MatchSpec()
+    if not index.contours:
+        return MatchResult(None, (), 0)
+    hits = _invariant_hits(sig, index, spec)
+    best: dict[str, Candidate] = {}
+    for row, i, j in _shortlist(hits, spec):
+        candidate = _local_comparison(sig, index, row, i, j, spec)
+        if candidate is not None and (candidate.name not in best or candidate.score > best[candidate.name].score):
+            best[candidate.name] = candidate
+    ranked = tuple(sorted(best.values(), key=lambda c: -c.score))
+    recognized = ranked[0].name if ranked else None
+    return MatchResult(recognized, ranked, index.models)
+
+
+#: P1 is tried at every START_STRIDE-th contour sample; the refinement recovers the rest.
+START_STRIDE = 2
+#: Longest f1 portion the search handles (samples of ``spacing_mm``); the chord table's depth.
+MAX_ARC_SAMPLES = 96
+
+
+def _chord_table(stack: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """Chord lengths from every START_STRIDE-th sample to each of the next MAX_ARC_SAMPLES.
+
+    The offset is the first axis, so that a query's window of offsets is one contiguous slice."""
+    m, n_max, _ = stack.shape
+    starts = np.arange(0, n_max, START_STRIDE)
+    table = np.empty((MAX_ARC_SAMPLES, m, len(starts)), dtype=np.float16)
+    rows = np.arange(m)[:, None]
+    for k in range(MAX_ARC_SAMPLES):
+        j = (starts[None, :] + k + 1) % count[:, None]
+        delta = stack[rows, j] - stack[:, starts]
+        table[k] = np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
+    return table
+
+
+def _diameter(points: np.ndarray) -> float:
+    from scipy.spatial import ConvexHull
+
+    hull = points[ConvexHull(points).vertices]
+    return float(np.sqrt(((hull[:, None, :] - hull[None, :, :]) ** 2).sum(-1).max()))
+
+
+def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.ndarray:
+    """(k, 4) rows of (error, model row, P1 sample, P2 sample): the placements that pass the
+    distance-invariant test.
+
+    P2 lies an arc of about ``sig.arc1`` one way or the other from P1: the other way is the same
+    search with P1 and P2 swapped, so one table of forward chords serves both."""
+    count, h = index._count, index.spacing_mm
+    lo = max(1, int(round((sig.arc1 - spec.arc_window_mm) / h)))
+    hi = min(MAX_ARC_SAMPLES, int(round((sig.arc1 + spec.arc_window_mm) / h)))
+    if lo > hi:
+        return np.zeros((0, 4))
+    c12 = np.linalg.norm(sig.extremes[1] - sig.extremes[0])
+    starts = np.arange(0, index._stack.shape[1], START_STRIDE)
+    candidates = np.flatnonzero(index._diameter + spec.invariant_tol_mm >= sig.invariants.max())
+    err = np.abs(index._chords[lo - 1:hi][:, candidates].astype(np.float32) - c12)  # (window, rows, starts)
+    err[:, starts[None, :] >= count[candidates][:, None]] = np.inf
+    k = np.argmin(err, axis=0)
+    e = np.take_along_axis(err, k[None], axis=0)[0]
+    rr, s = np.nonzero(e < spec.invariant_tol_mm)
+    r = candidates[rr]
+    k = k[rr, s]
+    e = e[rr, s]
+    first, second = starts[s], (starts[s] + k + lo) % count[r]
+    parts = []
+    # P1 and P2 may be only ~10 mm apart, so their noise turns the placement: P3 and P4, 70 mm
+    # away, can land 2 mm off even for the right model. The strict tests follow the refinement.
+    limit = 2 * spec.point_tol_mm + index._grids.cell_mm
+    for i, j in ((first, second), (second, first)):  # P1 at the start or at the end of the chord
+        keep, miss = _f2_miss(sig, index, r, i, j, limit)
+        parts.append(np.stack([e[keep] + miss, r[keep], i[keep], j[keep]], -1))
+    return np.concatenate(parts) if parts else np.zeros((0, 4))
+
+
+def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which placements (P1 -> sample i, P2 -> sample j) put P3 and P4 within ``limit`` of the
+    contour, and by how much they miss (sum, mm). P4 is only looked at where P3 fits."""
+    stack = index._stack
+    a = sig.extremes[1] - sig.extremes[0]
+    origin = stack[rows, i]
+    b = stack[rows, j] - origin
+    angle = np.arctan2(b[:, 1], b[:, 0]) - np.arctan2(a[1], a[0])
+    c, s = np.cos(angle), np.sin(angle)
+    keep = np.arange(len(rows))
+    miss = np.zeros(len(rows))
+    for p in sig.extremes[2:]:
+        rel = p - sig.extremes[0]
+        cc, ss = c[keep], s[keep]
+        placed = origin[keep] + np.stack([cc * rel[0] - ss * rel[1], ss * rel[0] + cc * rel[1]], -1)
+        d = index._grids.distance(rows[keep], placed)
+        fits = d < limit
+        keep, miss = keep[fits], miss[fits] + d[fits]
+    mask = np.zeros(len(rows), dtype=bool)
+    mask[keep] = True
+    return mask, miss
+
+
+def _shortlist(hits: np.ndarray, spec: MatchSpec) -> list[tuple[int, int, int]]:
+    """The best placements by invariant error: a few per model row (spread apart), for the rows
+    whose best placement is among the ``shortlist_models`` best and within
+    ``shortlist_margin_mm`` of the best of all (the local comparison is the costly part)."""
+    if len(hits) == 0:
+        return []
+    hits = hits[np.argsort(hits[:, 0], kind="stable")]
+    rows, first = np.unique(hits[:, 1], return_index=True)
+    best = hits[first, 0]
+    chosen_rows = rows[np.argsort(best, kind="stable")]
+    chosen_rows = [r for r in chosen_rows if hits[first[np.searchsorted(rows, r)], 0] <= hits[0, 0] + spec.shortlist_margin_mm]
+    out = []
+    for row in chosen_rows[: spec.shortlist_models]:
+        picked: list[int] = []
+        for _, _, i, j in hits[hits[:, 1] == row]:
+            if all(abs(i - other) > 3 for other in picked):
+                picked.append(i)
+                out.append((int(row), int(i), int(j)))
+            if len(picked) == spec.placements_per_model:
+                break
+    return out
+
+
+def _local_comparison(sig: Signature, index: ModelIndex, row: int, i: int, j: int, spec: MatchSpec) -> Candidate | None:
+    contour, tree = index.contours[row], index._trees[row]
+    rotation, translation = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
+    points = np.vstack([sig.curve1, sig.curve2])
+    rotation, translation = _refine(points, tree, rotation, translation)
+    placed = _apply(points, rotation, translation)
+    fit = np.sqrt(np.mean(tree.query(placed)[0] ** 2))
+    if fit > spec.point_tol_mm:
+        return None
+    r2 = min(_portion_r2(sig.curve1, contour, tree, rotation, translation, spec),
+             _portion_r2(sig.curve2, contour, tree, rotation, translation, spec))
+    if r2 < spec.r2_min:
+        return None
+    ext = _apply(sig.extremes, rotation, translation)
+    model_ext = contour[tree.query(ext)[1]]
+    inv = float(np.sqrt(np.mean((invariants_of(model_ext) - sig.invariants) ** 2)))
+    if inv > spec.invariant_tol_mm or fit > spec.point_tol_mm:
+        return None
+    score = float(r2 * np.exp(-((fit / spec.fit_sigma_mm) ** 2)))
+    mirrored = row % 2 == 1
+    return Candidate(index.names[row], score, float(r2), float(fit), inv, mirrored, rotation, translation)
+
+
+def _portion_r2(points: np.ndarray, contour: np.ndarray, tree, rotation: float, translation: np.ndarray,
+                spec: MatchSpec) -> float:
+    """R^2 of a portion against a polynomial through the model's points between its ends,
+    after the portion's own rigid alignment starting from the common placement."""
+    placed = _apply(points, *_refine(points, tree, rotation, translation))
+    start, end = int(tree.query(placed[0])[1]), int(tree.query(placed[-1])[1])
+    segment = _contour_between(contour, start, end, placed)
+    chord = segment[-1] - segment[0]
+    length = np.linalg.norm(chord)
+    if length < 1e-9 or len(segment) < spec.poly_degree + 2:
+        return 0.0
+    ex = chord / length
+    ey = np.array([-ex[1], ex[0]])
+    local = lambda p: np.stack([(p - segment[0]) @ ex, (p - segment[0]) @ ey], -1)  # noqa: E731
+    model_local, rec_local = local(segment), local(placed)
+    degree = min(spec.poly_degree, len(segment) - 2)
+    coeffs = np.polyfit(model_local[:, 0], model_local[:, 1], degree)
+    residual = rec_local[:, 1] - np.polyval(coeffs, rec_local[:, 0])
+    spread = rec_local[:, 1] - rec_local[:, 1].mean()
+    ss_res, ss_tot = float(residual @ residual), float(spread @ spread)
+    if np.sqrt(ss_tot / len(spread)) < spec.flat_spread_mm:
+        return 1.0 if np.sqrt(ss_res / len(residual)) < spec.point_tol_mm / 2 else 0.0
+    return 1.0 - ss_res / ss_tot
+
+
+def _contour_between(contour: np.ndarray, start: int, end: int, placed: np.ndarray) -> np.ndarray:
+    """The shorter way round from ``start`` to ``end`` that passes near the placed portion."""
+    n = len(contour)
+    forward = contour[np.arange(start, start + ((end - start) % n) + 1) % n]
+    backward = contour[np.arange(start, start - ((start - end) % n) - 1, -1) % n]
+    middle = placed[len(placed) // 2]
+    pick = lambda seg: np.min(np.linalg.norm(seg - middle, axis=1))  # noqa: E731
+    return forward if pick(forward) <= pick(backward) else backward
+
+
+def _two_point_transform(a0, a1, b0, b1) -> tuple[float, np.ndarray]:
+    angle = np.arctan2(*(b1 - b0)[::-1]) - np.arctan2(*(a1 - a0)[::-1])
+    c, s = np.cos(angle), np.sin(angle)
+    translation = b0 - np.array([c * a0[0] - s * a0[1], s * a0[0] + c * a0[1]])
+    return float(angle), translation
+
+
+def _apply(points: np.ndarray, rotation: float, translation: np.ndarray) -> np.ndarray:
+    c, s = np.cos(rotation), np.sin(rotation)
+    return points @ np.array([[c, s], [-s, c]]) + translation
+
+
+def _refine(points, tree, rotation, translation, iterations: int = 5):
+    """A few iterations of point-to-contour ICP (closed-form 2-D Procrustes) on a k-d tree."""
+    for _ in range(iterations):
+        placed = _apply(points, rotation, translation)
+        targets = tree.data[tree.query(placed)[1]]
+        pc, tc = points.mean(axis=0), targets.mean(axis=0)
+        h = (points - pc).T @ (targets - tc)
+        rotation = float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
+        c, s = np.cos(rotation), np.sin(rotation)
+        translation = tc - np.array([c * pc[0] - s * pc[1], s * pc[0] + c * pc[1]])
+    return rotation, translation
+
+
+def _perimeter(points: np.ndarray) -> float:
+    closed = np.vstack([points, points[:1]])
+    return float(np.linalg.norm(np.diff(closed, axis=0), axis=1).sum())

@@ -1,0 +1,129 @@
+"""The model database and its commands: enrol from every source, list, forget, and bad input
+that must leave every stored row as it was."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import run_cli
+from harness.recognition.contour_file import write_contour_csv
+from harness.recognition import shapes
+
+
+def _names(capsys, db):
+    status, out, _ = run_cli(capsys, "objects", "--db", db, "--json")
+    assert status == 0
+    return [row["name"] for row in json.loads(out)]
+
+
+def test_a_new_database_knows_the_table_ii_objects_and_forgetting_sticks(capsys, tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    assert _names(capsys, db) == ["cylinder", "ellipse", "object-1"]
+    assert run_cli(capsys, "forget", "ellipse", "--db", db)[0] == 0
+    assert _names(capsys, db) == ["cylinder", "object-1"]  # reopening does not enrol it again
+
+
+def test_enrol_from_a_shape_a_contour_and_a_mesh(capsys, tmp_path):
+    import trimesh
+    from shapely.geometry import Polygon
+
+    db = str(tmp_path / "h.sqlite")
+    assert run_cli(capsys, "enroll", "wide", "--shape", "ellipse", "--param", "a=40", "--param", "b=28", "--db", db)[0] == 0
+    csv = tmp_path / "squircle.csv"
+    write_contour_csv(csv, shapes.superellipse(36, 30, 4))
+    assert run_cli(capsys, "enroll", "squircle", "--contour", str(csv), "--db", db)[0] == 0
+    mesh = trimesh.creation.extrude_polygon(Polygon(shapes.ellipse(34, 26, 256)), 80.0)
+    stl = tmp_path / "oval.stl"
+    mesh.export(stl)
+    status, out, err = run_cli(capsys, "enroll", "oval", "--mesh", str(stl), "--db", db, "--json")
+    assert status == 0, err
+    row = json.loads(out)
+    assert row["kind"] == "mesh" and row["height_mm"] == pytest.approx(80.0)
+    status, out, _ = run_cli(capsys, "objects", "--db", db, "--json")
+    models = {m["name"]: m for m in json.loads(out)}
+    assert models["wide"]["width_mm"] == pytest.approx(80.0, abs=0.01)
+    assert models["oval"]["width_mm"] == pytest.approx(68.0, abs=0.2) and models["oval"]["depth_mm"] == pytest.approx(52.0, abs=0.2)
+    assert models["squircle"]["kind"] == "contour"
+
+
+def _one_line_error(capsys, *argv):
+    status, out, err = run_cli(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert status != 0 and len(lines) == 1 and lines[0].startswith("harness: error:"), err
+    return lines[0]
+
+
+def test_bad_input_is_one_line_and_loses_nothing(capsys, tmp_path):
+    import trimesh
+
+    db = str(tmp_path / "h.sqlite")
+    run_cli(capsys, "enroll", "wide", "--shape", "ellipse", "--param", "a=40", "--param", "b=28", "--db", db)
+    before = _names(capsys, db)
+    bad_csv = tmp_path / "bad.csv"
+    bad_csv.write_text("x_mm,y_mm\n0,0\n10,zero\n")
+    assert "line 3" in _one_line_error(capsys, "enroll", "x", "--contour", str(bad_csv), "--db", db)
+    box = tmp_path / "box.stl"
+    trimesh.creation.box((40, 40, 40)).export(box)
+    assert "no cross-section at z = 99" in _one_line_error(capsys, "enroll", "x", "--mesh", str(box), "--section-z", "99", "--db", db)
+    junk = tmp_path / "junk.stl"
+    junk.write_bytes(b"solid nothing\n endsolid\n")
+    _one_line_error(capsys, "enroll", "x", "--mesh", str(junk), "--db", db)
+    assert "already enrolled" in _one_line_error(capsys, "enroll", "wide", "--shape", "cylinder", "--db", db)
+    assert "unknown shape" in _one_line_error(capsys, "enroll", "x", "--shape", "blob", "--db", db)
+    _one_line_error(capsys, "enroll", "x", "--shape", "cylinder", "--contour", str(bad_csv), "--db", db)
+    assert _names(capsys, db) == before
+    status, out, _ = run_cli(capsys, "objects", "--db", db, "--json")
+    assert {m["name"]: m for m in json.loads(out)}["wide"]["params"] == {"a": 40.0, "b": 28.0}
+
+
+def test_a_missing_folder_or_a_corrupt_file_is_refused_and_left_alone(capsys, tmp_path):
+    assert "folder does not exist" in _one_line_error(capsys, "objects", "--db", str(tmp_path / "no" / "h.sqlite"))
+    corrupt = tmp_path / "corrupt.sqlite"
+    corrupt.write_bytes(b"SQLite format 3\x00" + b"\xff" * 4000)
+    content = corrupt.read_bytes()
+    assert "not a usable harness database" in _one_line_error(capsys, "enroll", "x", "--shape", "cylinder", "--db", str(corrupt))
+    assert corrupt.read_bytes() == content
+
+
+def test_two_enrol_processes_at_once_both_succeed(tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    runs = [subprocess.Popen([sys.executable, "-m", "harness.cli_entry", "enroll", f"m{k}", "--shape", "cylinder",
+                              "--param", f"r={30 + k}", "--db", db], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            for k in range(4)]
+    results = [r.communicate(timeout=120) + (r.returncode,) for r in runs]
+    assert all(code == 0 for _, _, code in results), results
+    out = subprocess.run([sys.executable, "-m", "harness.cli_entry", "objects", "--db", db, "--json"],
+                         capture_output=True, text=True, check=True).stdout
+    assert {f"m{k}" for k in range(4)} <= {m["name"] for m in json.loads(out)}
+
+
+def test_a_trial_recognises_and_reports_it(capsys, tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    status, out, err = run_cli(capsys, "trial", "--object", "ellipse", "--seed", "3", "--db", db, "--json")
+    assert status == 0, err
+    report = json.loads(out)
+    assert report["recognized"] == "ellipse" and report["method"] == "paper"
+    assert report["candidates"][0]["name"] == "ellipse" and 0 < report["candidates"][0]["r2"] <= 1
+    assert report["reconstruction_rms_mm"] < 1.0
+    # re-recognised later with the other method, stored again
+    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--method", "pose", "--db", db, "--json")
+    again = json.loads(out)
+    assert status == 0 and again["method"] == "pose" and again["reconstruction_rms_mm"] is not None
+    # and a model enrolled from what the fingers felt is recognised on the same trial
+    assert run_cli(capsys, "enroll", "felt", "--from-trial", str(report["trial_id"]), "--db", db)[0] == 0
+    assert run_cli(capsys, "forget", "ellipse", "--db", db)[0] == 0
+    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--db", db, "--json")
+    assert json.loads(out)["recognized"] == "felt"
+
+
+def test_an_object_that_is_not_enrolled_comes_out_unknown(capsys, tmp_path):
+    squircle = tmp_path / "squircle.csv"
+    write_contour_csv(squircle, shapes.superellipse(35.0, 31.0, 4.0))
+    status, out, err = run_cli(capsys, "trial", "--object-file", str(squircle), "--seed", "2", "--cycles", "1",
+                               "--db", str(tmp_path / "h.sqlite"), "--json")
+    assert status == 0, err
+    report = json.loads(out)
+    assert report["status"] == "ok" and report["recognized"] is None and report["candidates"] == []
