@@ -68,7 +68,65 @@ def bench_trial(seed: int = 1) -> dict[str, float]:
     }
 
 
-BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial}
+#: Random members of every family, for a catalogue of many models (parameter ranges in mm).
+FAMILIES = (("cylinder", {"r": (25, 50)}), ("ellipse", {"a": (25, 45), "b": (15, 40)}),
+            ("object-1", {"r1": (30, 48), "r2": (12, 28), "c": (25, 45)}),
+            ("superellipse", {"a": (25, 45), "b": (20, 40), "n": (2.5, 6.0)}),
+            ("rounded-rect", {"w": (40, 90), "h": (30, 70), "r": (6, 15)}),
+            ("polygon", {"n": (3, 8), "r": (30, 50), "fillet": (4, 12)}), ("bean", {"r": (30, 45), "dent": (0.08, 0.25)}))
+
+
+def random_models(count: int, seed: int = 0) -> dict[str, np.ndarray]:
+    """``count`` contours: the Table II objects and seeded random members of every family."""
+    from harness.errors import ObjectError
+    from harness.recognition.models import builtin_models
+    from harness.recognition.shapes import build_shape
+
+    rng = np.random.default_rng(seed)
+    models = {name: m.contour.points for name, m in builtin_models().items()}
+    while len(models) < count:
+        kind, ranges = FAMILIES[rng.integers(len(FAMILIES))]
+        params = {k: float(rng.integers(lo, hi + 1)) if k == "n" else float(rng.uniform(lo, hi)) for k, (lo, hi) in ranges.items()}
+        try:
+            models[f"{kind}-{len(models)}"] = build_shape(kind, params)[0].points
+        except ObjectError:
+            continue
+    return models
+
+
+def bench_match(repeats: int = 5) -> dict[str, float]:
+    """Median query time of matching a trial's signature against 10, 100 and 1,000 models."""
+    from harness.recognition.match import ModelIndex, match
+    from harness.recognition.reconstruct import TrialSteps, reconstruct
+    from harness.recognition.signature import signature
+    from harness.sim.hand import SimHand
+    from harness.trial import run_trial
+
+    spec = TrialSpec()
+    signatures = []
+    for name in ("cylinder", "ellipse", "object-1"):
+        with SimHand(spec, seed=1) as hand:
+            record = run_trial(hand, find_builtin(name), spec, 1)
+        signatures.append(signature(reconstruct(TrialSteps.from_steps(record.steps), spec.match.method)))
+    catalogue = random_models(1000)
+    out: dict[str, float] = {}
+    for count in (10, 100, 1000):
+        subset = dict(list(catalogue.items())[:count])
+        start = time.perf_counter()
+        index = ModelIndex.build(subset, spec.match.spacing_mm)
+        build = time.perf_counter() - start
+        times = []
+        for sig in signatures:
+            for _ in range(repeats):
+                start = time.perf_counter()
+                match(sig, index, spec.match)
+                times.append(time.perf_counter() - start)
+        out[f"match_{count}_models_ms"] = round(1000 * float(np.median(times)), 2)
+        out[f"index_{count}_models_build_s"] = round(build, 3)
+    return out
+
+
+BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match}
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:

@@ -199,18 +199,20 @@ class MatchSpec:
     spacing_mm: float = 1.0
     arc_window_mm: float = 4.0
     invariant_tol_mm: float = 2.0
+    #: P2's chord from P1 must match |P1P2| this closely at the first, coarse stage.
+    chord_tol_mm: float = 1.0
     point_tol_mm: float = 2.0
     r2_min: float = 0.5
     poly_degree: int = 4
     placements_per_model: int = 2
-    shortlist_models: int = 12
+    shortlist_models: int = 10
     shortlist_margin_mm: float = 2.0
     flat_spread_mm: float = 0.3
     fit_sigma_mm: float = 1.0
     method: str = "paper"
 
     def validate(self) -> None:
-        _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "point_tol_mm", "poly_degree",
+        _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",
                   "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError("match.r2_min must be within 0..1")

@@ -82,8 +82,9 @@ class ModelIndex:
     _count: np.ndarray | None = None
     _grids: "DistanceGrids | None" = None
     _trees: list = field(default_factory=list)
-    _chords: np.ndarray | None = None  # (MAX_ARC_SAMPLES, rows, starts) float16: |c[i+k] - c[i]|
+    _chords: np.ndarray | None = None  # (MAX_ARC_SAMPLES, rows, starts) uint16, 0.01 mm: |c[i+k] - c[i]|
     _diameter: np.ndarray | None = None  # (rows,)
+    _width: np.ndarray | None = None  # (rows,) smallest caliper width
 
     @classmethod
     def build(cls, models: dict[str, np.ndarray], spacing_mm: float = 1.0) -> "ModelIndex":
@@ -108,6 +109,7 @@ class ModelIndex:
         index._trees = [cKDTree(c) for c in contours]
         index._chords = _chord_table(index._stack, index._count)
         index._diameter = np.array([_diameter(c) for c in contours])
+        index._width = np.array([_min_width(c) for c in contours])
         return index
 
     @property
@@ -161,7 +163,7 @@ def match(sig: Signature, index: ModelIndex, spec: MatchSpec | None = None) -> M
         return MatchResult(None, (), 0)
     hits = _invariant_hits(sig, index, spec)
     best: dict[str, Candidate] = {}
-    for row, i, j in _shortlist(hits, spec):
+    for row, i, j in _shortlist(hits, spec, index.names):
         candidate = _local_comparison(sig, index, row, i, j, spec)
         if candidate is not None and (candidate.name not in best or candidate.score > best[candidate.name].score):
             best[candidate.name] = candidate
@@ -179,16 +181,29 @@ MAX_ARC_SAMPLES = 96
 def _chord_table(stack: np.ndarray, count: np.ndarray) -> np.ndarray:
     """Chord lengths from every START_STRIDE-th sample to each of the next MAX_ARC_SAMPLES.
 
-    The offset is the first axis, so that a query's window of offsets is one contiguous slice."""
+    The offset is the first axis, so that a query's window of offsets is one contiguous slice;
+    lengths are hundredths of a millimetre in uint16 (compact, and integer arithmetic is fast).
+    """
     m, n_max, _ = stack.shape
     starts = np.arange(0, n_max, START_STRIDE)
-    table = np.empty((MAX_ARC_SAMPLES, m, len(starts)), dtype=np.float16)
+    table = np.empty((MAX_ARC_SAMPLES, m, len(starts)), dtype=np.uint16)
     rows = np.arange(m)[:, None]
     for k in range(MAX_ARC_SAMPLES):
         j = (starts[None, :] + k + 1) % count[:, None]
         delta = stack[rows, j] - stack[:, starts]
-        table[k] = np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
+        table[k] = np.nan_to_num(np.rint(100 * np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)), nan=65535)
     return table
+
+
+def _min_width(points: np.ndarray) -> float:
+    """Smallest caliper width of the convex hull (the narrowest way the object fits a gap)."""
+    from scipy.spatial import ConvexHull
+
+    hull = points[ConvexHull(points).vertices]
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.stack([-edges[:, 1], edges[:, 0]], -1) / np.linalg.norm(edges, axis=1)[:, None]
+    spans = (hull @ normals.T)
+    return float((spans.max(axis=0) - spans.min(axis=0)).min())
 
 
 def _diameter(points: np.ndarray) -> float:
@@ -211,12 +226,16 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.nd
         return np.zeros((0, 4))
     c12 = np.linalg.norm(sig.extremes[1] - sig.extremes[0])
     starts = np.arange(0, index._stack.shape[1], START_STRIDE)
-    candidates = np.flatnonzero(index._diameter + spec.invariant_tol_mm >= sig.invariants.max())
-    err = np.abs(index._chords[lo - 1:hi][:, candidates].astype(np.float32) - c12)  # (window, rows, starts)
-    err[:, starts[None, :] >= count[candidates][:, None]] = np.inf
-    k = np.argmin(err, axis=0)
-    e = np.take_along_axis(err, k[None], axis=0)[0]
-    rr, s = np.nonzero(e < spec.invariant_tol_mm)
+    # the fingers press across the object, so the extremes' cross distances lie between the
+    # model's narrowest caliper width and its diameter: models outside that range are skipped
+    across = sig.invariants[1:5]
+    candidates = np.flatnonzero((index._diameter + spec.invariant_tol_mm >= sig.invariants.max())
+                                & (index._width - spec.invariant_tol_mm <= across.max()))
+    err = np.abs(index._chords[lo - 1:hi][:, candidates].astype(np.int32) - int(round(100 * c12)))
+    k = np.argmin(err, axis=0)  # (rows, starts): the best offset, in 0.01 mm
+    e = np.take_along_axis(err, k[None], axis=0)[0] * 0.01
+    e[starts[None, :] >= count[candidates][:, None]] = np.inf
+    rr, s = np.nonzero(e < spec.chord_tol_mm)
     r = candidates[rr]
     k = k[rr, s]
     e = e[rr, s]
@@ -254,10 +273,10 @@ def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarr
     return mask, miss
 
 
-def _shortlist(hits: np.ndarray, spec: MatchSpec) -> list[tuple[int, int, int]]:
+def _shortlist(hits: np.ndarray, spec: MatchSpec, names: list[str]) -> list[tuple[int, int, int]]:
     """The best placements by invariant error: a few per model row (spread apart), for the rows
-    whose best placement is among the ``shortlist_models`` best and within
-    ``shortlist_margin_mm`` of the best of all (the local comparison is the costly part)."""
+    of the ``shortlist_models`` models (a model and its mirror are two rows) whose best placement
+    is within ``shortlist_margin_mm`` of the best of all (the local comparison is the costly part)."""
     if len(hits) == 0:
         return []
     hits = hits[np.argsort(hits[:, 0], kind="stable")]
@@ -265,8 +284,13 @@ def _shortlist(hits: np.ndarray, spec: MatchSpec) -> list[tuple[int, int, int]]:
     best = hits[first, 0]
     chosen_rows = rows[np.argsort(best, kind="stable")]
     chosen_rows = [r for r in chosen_rows if hits[first[np.searchsorted(rows, r)], 0] <= hits[0, 0] + spec.shortlist_margin_mm]
+    models: list[str] = []
+    for row in chosen_rows:
+        if names[int(row)] not in models:
+            models.append(names[int(row)])
+    keep = set(models[: spec.shortlist_models])
     out = []
-    for row in chosen_rows[: spec.shortlist_models]:
+    for row in (r for r in chosen_rows if names[int(r)] in keep):
         picked: list[int] = []
         for _, _, i, j in hits[hits[:, 1] == row]:
             if all(abs(i - other) > 3 for other in picked):
@@ -348,10 +372,16 @@ def _apply(points: np.ndarray, rotation: float, translation: np.ndarray) -> np.n
 
 
 def _refine(points, tree, rotation, translation, iterations: int = 5):
-    """A few iterations of point-to-contour ICP (closed-form 2-D Procrustes) on a k-d tree."""
+    """A few iterations of point-to-contour ICP (closed-form 2-D Procrustes) on a k-d tree,
+    stopping early once the nearest points no longer change."""
+    previous = None
     for _ in range(iterations):
         placed = _apply(points, rotation, translation)
-        targets = tree.data[tree.query(placed)[1]]
+        nearest = tree.query(placed)[1]
+        if previous is not None and np.array_equal(nearest, previous):
+            break
+        previous = nearest
+        targets = tree.data[nearest]
         pc, tc = points.mean(axis=0), targets.mean(axis=0)
         h = (points - pc).T @ (targets - tc)
         rotation = float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
