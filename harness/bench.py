@@ -2,7 +2,8 @@
 
 Each benchmark is a function returning a dict of figures; ``run`` merges them into the one JSON
 object ``harness bench --json`` prints. Everything runs in this process on one thread (the ray
-cast is asked for one thread), so the figures are one core's.
+cast is asked for one thread), so the figures are one core's; except ``nightly``, which times
+the same nightly with one worker process and with two.
 """
 
 from __future__ import annotations
@@ -126,7 +127,35 @@ def bench_match(repeats: int = 5) -> dict[str, float]:
     return out
 
 
-BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match}
+def bench_nightly(seeds: int = 2) -> dict[str, float]:
+    """The nightly of the Table II objects x ``seeds`` with 1 and with 2 local workers: wall time
+    of the whole run (trials, storage, recognition; not the report), in a scratch database."""
+    import tempfile
+    from pathlib import Path
+
+    from harness.db import open_db
+    from harness.nightly.executors import execute
+    from harness.nightly.jobs import plan
+    from harness.recognition.models import builtin_models
+    from harness.runner import store_outcome
+
+    spec = TrialSpec()
+    jobs = plan([builtin_models()[n] for n in ("cylinder", "ellipse", "object-1")], seeds, ["default"], spec)
+    out: dict[str, float] = {"nightly_trials": len(jobs)}
+    with tempfile.TemporaryDirectory() as scratch:
+        for workers in (1, 2):
+            db = open_db(Path(scratch) / f"w{workers}.sqlite")
+            start = time.perf_counter()
+            for job, record in execute(jobs, "local", workers):
+                store_outcome(db, record, job.model, job.spec)
+            out[f"nightly_{workers}_worker_s"] = round(time.perf_counter() - start, 2)
+            db.conn.close()
+    out["nightly_speedup_2_workers"] = round(out["nightly_1_worker_s"] / out["nightly_2_worker_s"], 2)
+    return out
+
+
+BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match,
+                                          "nightly": bench_nightly}
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:

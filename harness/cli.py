@@ -7,37 +7,19 @@ JSON object with ``--json``, nothing else there); progress and messages go to st
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
-from typing import Any
 
 import click
 
 from harness import __version__
+from harness.cli_util import config_option, db_option, emit, json_option, table
 from harness.errors import HarnessError
+from harness.nightly.command import nightly
 from harness.real.commands import connection_options, emulate, hand
+from harness.report.command import report
 
 log = logging.getLogger("harness")
-
-
-def _emit(data: Any, as_json: bool, human) -> None:
-    if as_json:
-        click.echo(json.dumps(data, indent=None, sort_keys=False))
-    else:
-        human(data)
-
-
-def _table(title: str, rows: list[tuple[str, str]]) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(title=title, show_header=False, title_justify="left")
-    table.add_column(style="bold")
-    table.add_column()
-    for key, value in rows:
-        table.add_row(key, value)
-    Console().print(table)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
@@ -49,7 +31,9 @@ def cli(verbose: int) -> None:
     \b
     Example, on the simulated hand:
         harness trial --object cylinder
-        harness sensors --json
+        harness enroll bottle --shape cylinder --param r=33
+        harness report --out reports/today
+        harness nightly --seeds 2 --workers 2
     """
     level = logging.WARNING - 10 * verbose
     logging.basicConfig(level=max(level, logging.DEBUG), stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
@@ -62,15 +46,6 @@ def backend_option(f):
 
 def seed_option(f):
     return click.option("--seed", type=int, default=1, show_default=True, help="Seed of the trial's random streams.")(f)
-
-
-def config_option(f):
-    return click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
-                        help="TOML file of spec settings ([grasp], [sensor], [sim], [placement]).")(f)
-
-
-def json_option(f):
-    return click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")(f)
 
 
 @cli.command()
@@ -88,10 +63,10 @@ def sensors(as_json: bool) -> None:
              "live_cells": p.live_cells, "pitch_mm": round(p.pitch * 1000, 3)} for p in PADS]
 
     def human(rows):
-        _table("Tactile pads (DSA 9205)", [(r["name"], f"{r['rows']} x {r['cols']}, {r['live_cells']} live cells, "
+        table("Tactile pads (DSA 9205)", [(r["name"], f"{r['rows']} x {r['cols']}, {r['live_cells']} live cells, "
                                            f"{r['pitch_mm']} mm pitch") for r in rows])
 
-    _emit(data, as_json, human)
+    emit(data, as_json, human)
 
 
 def object_options(f):
@@ -147,14 +122,9 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
         for key in ("p1", "p2"):
             c = r["contacts"][key]
             rows.append((key.upper(), "no contact" if c is None else f"{c['point_mm']} mm on {c['pad']}"))
-        _table("Grasp", rows)
+        table("Grasp", rows)
 
-    _emit(report, as_json, human)
-
-
-def db_option(f):
-    return click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None,
-                        help="SQLite database (default: $HARNESS_DB, else objects_db/harness.sqlite).")(f)
+    emit(report, as_json, human)
 
 
 #: Flags that set one trial-spec value each (``--set`` reaches every other one).
@@ -237,8 +207,21 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
         click.echo(f"harness: trial {stop.outcome.trial_id} interrupted; stored as aborted in {resolve_path(db_path)}",
                    err=True)
         raise click.exceptions.Exit(130)
-    report = outcome.report
-    _emit(report, as_json, lambda r: _table(f"Trial {r['trial_id']}", _trial_rows(r, resolve_path(db_path))))
+    result = {**outcome.report, "picture": _picture(db, outcome.trial_id)}
+    emit(result, as_json, lambda r: table(f"Trial {r['trial_id']}", _trial_rows(r, resolve_path(db_path))))
+
+
+def _picture(db, trial_id: int) -> str | None:
+    """Draw the trial's picture; a folder that cannot be written is said, not fatal (the trial
+    is stored already)."""
+    from harness.report.picture import trial_picture
+
+    try:
+        path = trial_picture(db, trial_id)
+    except HarnessError as exc:
+        click.echo(f"harness: warning: {exc}", err=True)
+        return None
+    return None if path is None else str(path)
 
 
 def _trial_rows(r: dict, where) -> list[tuple[str, str]]:
@@ -259,6 +242,8 @@ def _trial_rows(r: dict, where) -> list[tuple[str, str]]:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))
     rows.append(("time", f"{r['wall_s']:.1f} s here, {r['hand_s']:.1f} s on the real hand"))
     rows.append(("stored", f"trial {r['trial_id']} in {where}"))
+    if r.get("picture"):
+        rows.append(("picture", r["picture"]))
     return rows
 
 
@@ -293,7 +278,7 @@ def trials_command(object_name, limit, db_path, as_json) -> None:
                           str(r["cycles_completed"]), alpha, err, r["started"])
         Console().print(table)
 
-    _emit(rows, as_json, human)
+    emit(rows, as_json, human)
 
 
 @cli.command()
@@ -317,9 +302,9 @@ def show(trial_id, with_steps, db_path, as_json) -> None:
         data["steps"] = [_jsonable(step) for step in trial["steps"]]
 
     def human(d):
-        _table(f"Trial {d['id']}", _trial_rows({**d, "trial_id": d["id"]}, resolve_path(db_path)))
+        table(f"Trial {d['id']}", _trial_rows({**d, "trial_id": d["id"]}, resolve_path(db_path)))
 
-    _emit(data, as_json, human)
+    emit(data, as_json, human)
 
 
 def _jsonable(step: dict) -> dict:
@@ -340,11 +325,14 @@ def _jsonable(step: dict) -> dict:
 @click.option("--only", multiple=True, metavar="NAME", help="Run only these benchmarks (repeatable).")
 @json_option
 def bench(only: tuple[str, ...], as_json: bool) -> None:
-    """Time the simulator: full six-pad tactile frames and physics steps per second.
+    """Time the harness: tactile frames and physics steps per second, a whole trial, matching
+    against 10 to 1,000 models, and the nightly with 1 and 2 workers (figures go here, never in
+    tests).
 
     \b
     Example:
         harness bench --json
+        harness bench --only match --only nightly
     """
     from harness import bench as benchmarks
 
@@ -352,7 +340,7 @@ def bench(only: tuple[str, ...], as_json: bool) -> None:
     if unknown:
         raise HarnessError(f"unknown benchmark {unknown[0]!r}; known: {', '.join(benchmarks.BENCHES)}")
     results = benchmarks.run(only)
-    _emit(results, as_json, lambda r: _table("harness bench (one core)", benchmarks.describe(r)))
+    emit(results, as_json, lambda r: table("harness bench (one core)", benchmarks.describe(r)))
 
 
 @cli.command()
@@ -400,7 +388,7 @@ def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, met
     add_model(db, model)
     row = {"name": model.name, "kind": model.kind, "params": model.params, "points": len(model.contour.points),
            "height_mm": model.height_mm, "source": model.source}
-    _emit(row, as_json, lambda r: click.echo(f"enrolled {r['name']} ({r['kind']}, {r['points']} points, "
+    emit(row, as_json, lambda r: click.echo(f"enrolled {r['name']} ({r['kind']}, {r['points']} points, "
                                              f"{r['height_mm']:g} mm high) from {r['source']}"))
 
 
@@ -448,10 +436,10 @@ def objects_command(db_path, as_json) -> None:
     rows = list_models(open_db(db_path))
 
     def human(rows):
-        _table("Object models", [(r["name"], f"{r['kind']} {r['params'] or ''}  {r['width_mm']:g} x {r['depth_mm']:g} mm, "
+        table("Object models", [(r["name"], f"{r['kind']} {r['params'] or ''}  {r['width_mm']:g} x {r['depth_mm']:g} mm, "
                                               f"{r['height_mm']:g} mm high  ({r['source']})") for r in rows])
 
-    _emit(rows, as_json, human)
+    emit(rows, as_json, human)
 
 
 @cli.command()
@@ -496,19 +484,22 @@ def recognize(trial_id, method, db_path, as_json) -> None:
                  for k, c in enumerate(r["candidates"][:5])]
         if r["reconstruction_rms_mm"] is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS"))
-        _table("Recognition", rows)
+        table("Recognition", rows)
 
-    _emit(result, as_json, human)
+    emit(result, as_json, human)
 
 
 cli.add_command(hand)
 cli.add_command(emulate)
+cli.add_command(report)
+cli.add_command(nightly)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line in-process; returns the exit status instead of exiting."""
     try:
-        cli.main(args=argv, prog_name="harness", standalone_mode=False)
+        # without standalone mode click returns a command's Exit status instead of raising it
+        status = cli.main(args=argv, prog_name="harness", standalone_mode=False)
     except HarnessError as exc:
         click.echo(f"harness: error: {exc}", err=True)
         return 1
@@ -527,7 +518,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         click.echo("harness: interrupted", err=True)
         return 130
-    return 0
+    return status if isinstance(status, int) else 0
 
 
 def run() -> None:

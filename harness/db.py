@@ -80,6 +80,14 @@ def m004_table_ii_models(db: sqlite_utils.Database) -> None:
         db["models"].insert(model_row(model), ignore=True)
 
 
+@migrations()
+def m005_trial_noise_and_run(db: sqlite_utils.Database) -> None:
+    """The sensor-noise level a trial ran at, and the nightly run it belongs to (if any)."""
+    db["trials"].add_column("noise", str)
+    db["trials"].add_column("run", str)
+    db["trials"].create_index(["run"])
+
+
 def _migrate(db: sqlite_utils.Database) -> None:
     """Apply pending migrations. Two processes opening a new database at once can both see a
     migration pending; the second then fails on what the first created, and simply re-checks."""

@@ -31,3 +31,35 @@ def trial_progress(cycles: int, enabled: bool = True):
                        state=f"step {step.index}  {direction}  alpha {np.degrees(step.alpha):+6.1f} deg")
 
         yield on_step
+
+
+@contextmanager
+def nightly_progress(total: int, enabled: bool = True):
+    """Yields an ``on_done(job, record)`` callback: trials done out of ``total``, with the ETA.
+
+    Redrawn only when a trial finishes (no refresh thread), so worker processes forked while it
+    is shown do not inherit a thread."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (TextColumn("nightly"), BarColumn(), MofNCompleteColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+               TimeElapsedColumn(), TextColumn("{task.fields[last]}"))
+    with Progress(*columns, console=Console(stderr=True), auto_refresh=False, transient=True) as bar:
+        task = bar.add_task("trials", total=total, last="")
+        bar.refresh()
+
+        def on_done(job, record):
+            bar.update(task, advance=1, last=f"{job.label}: {record.status}")
+            bar.refresh()
+
+        yield on_done

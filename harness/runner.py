@@ -29,11 +29,19 @@ def run_and_store(db: sqlite_utils.Database, backend: str, model, spec: TrialSpe
                   on_step: Callable[[StepRecord], None] | None = None, **options: Any) -> TrialOutcome:
     with open_hand(backend, spec, seed, **options) as hand:
         record = run_trial(hand, model, spec, seed, on_step)
-    trial_id = save_trial(db, record, model)
-    report = {"trial_id": trial_id, "object": record.object_name, "backend": record.backend, "seed": seed,
-              **summary(record), "message": record.message, **_recognition(db, trial_id, record, model, spec)}
+    outcome = store_outcome(db, record, model, spec)
     if record.interrupted:
-        raise TrialInterrupted(TrialOutcome(trial_id, record, report))
+        raise TrialInterrupted(outcome)
+    return outcome
+
+
+def store_outcome(db: sqlite_utils.Database, record: TrialRecord, model, spec: TrialSpec,
+                  run: str | None = None) -> TrialOutcome:
+    """Store a finished trial (of any status), recognise it if it ended ok, and say what it was.
+    The nightly calls this in its parent process for records its workers made."""
+    trial_id = save_trial(db, record, model, run=run)
+    report = {"trial_id": trial_id, "object": record.object_name, "backend": record.backend, "seed": record.seed,
+              **summary(record), "message": record.message, **_recognition(db, trial_id, record, model, spec)}
     return TrialOutcome(trial_id, record, report)
 
 

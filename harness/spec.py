@@ -243,6 +243,30 @@ class TrialSpec:
         return dataclasses.asdict(self)
 
 
+#: Named sensor-noise levels (the nightly's --noise): overrides of ``SensorSpec``.
+NOISE_LEVELS: dict[str, dict[str, float]] = {
+    "none": {"noise_counts": 0.0, "dead_cell_fraction": 0.0},
+    "default": {},
+    "high": {"noise_counts": 10.0, "dead_cell_fraction": 0.01},
+}
+
+
+def with_noise(spec: "TrialSpec", level: str) -> "TrialSpec":
+    """The spec with the sensor noise of a named level."""
+    if level not in NOISE_LEVELS:
+        raise ConfigError(f"unknown noise level {level!r}; known: {', '.join(NOISE_LEVELS)}")
+    return dataclasses.replace(spec, sensor=dataclasses.replace(spec.sensor, **NOISE_LEVELS[level])).validate()
+
+
+def noise_level(spec: "TrialSpec") -> str:
+    """The name of the spec's noise level ('custom' when it matches none)."""
+    for name, overrides in NOISE_LEVELS.items():
+        reference = dataclasses.replace(SensorSpec(), **overrides)
+        if (spec.sensor.noise_counts, spec.sensor.dead_cell_fraction) == (reference.noise_counts, reference.dead_cell_fraction):
+            return name
+    return "custom"
+
+
 def build(cls: type[S], values: Mapping[str, Any], where: str = "") -> S:
     """Make a (nested) spec from a mapping, refusing unknown keys and values of the wrong type."""
     known = {f.name: f for f in fields(cls)}

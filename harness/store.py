@@ -19,6 +19,7 @@ import sqlite_utils
 
 from harness import __version__
 from harness.errors import TrialNotFound
+from harness.spec import noise_level
 from harness.trial import StepRecord, TrialRecord, summary
 
 STEP_FIELDS = {
@@ -42,10 +43,11 @@ def code_version() -> str:
     return f"{__version__}+{commit}" if commit else __version__
 
 
-def save_trial(db: sqlite_utils.Database, record: TrialRecord, model) -> int:
+def save_trial(db: sqlite_utils.Database, record: TrialRecord, model, run: str | None = None) -> int:
     """Store a trial and its steps in one transaction; returns the trial id."""
     figures = summary(record)
     row = {
+        "noise": noise_level(record.spec), "run": run,
         "object": record.object_name, "backend": record.backend, "seed": record.seed,
         "spec": json.dumps(record.spec.to_dict()), "code_version": code_version(),
         "started": record.started, "ended": record.ended, "status": record.status, "message": record.message,

@@ -13,8 +13,10 @@ TABLE_II = ("cylinder", "ellipse", "object-1")
 
 @pytest.fixture(autouse=True)
 def private_database(tmp_path, monkeypatch):
-    """Every test gets its own database unless it names one: the checkout's is never touched."""
+    """Every test gets its own database and reports folder unless it names them: the
+    checkout's are never touched."""
     monkeypatch.setenv("HARNESS_DB", str(tmp_path / "harness.sqlite"))
+    monkeypatch.setenv("HARNESS_REPORTS", str(tmp_path / "reports"))
 
 
 @pytest.fixture

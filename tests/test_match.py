@@ -105,3 +105,14 @@ def test_candidates_are_ranked_by_score(library):
     result = match(signature(_reconstruction(models["cylinder"], noise=0.1)), index)
     scores = [c.score for c in result.candidates]
     assert scores == sorted(scores, reverse=True) and all(0 < s <= 1 for s in scores)
+
+
+@pytest.mark.parametrize("mirrored", [False, True])
+def test_a_placement_survives_storage_and_unplace_inverts_place(mirrored, rng):
+    from harness.recognition.match import Candidate
+
+    placed = Candidate("c", 0.9, 0.8, 0.1, 0.2, mirrored, 0.7, np.array([3.0, -4.0]))
+    back = Candidate.from_dict(placed.to_dict())
+    points = rng.normal(size=(20, 2)) * 30
+    assert np.allclose(back.place(points), placed.place(points))
+    assert np.allclose(back.unplace(back.place(points)), points)

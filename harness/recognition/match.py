@@ -56,10 +56,24 @@ class Candidate:
         out = points_mm @ np.array([[c, s], [-s, c]]) + self.translation
         return out * np.array([-1.0, 1.0]) if self.mirrored else out
 
+    def unplace(self, model_mm: np.ndarray) -> np.ndarray:
+        """The inverse of ``place``: model-frame points in the signature's frame."""
+        pts = np.asarray(model_mm, dtype=float)
+        pts = pts * np.array([-1.0, 1.0]) if self.mirrored else pts
+        c, s = np.cos(self.rotation), np.sin(self.rotation)
+        return (pts - self.translation) @ np.array([[c, -s], [s, c]])
+
     def to_dict(self) -> dict:
         return {"name": self.name, "score": round(self.score, 4), "r2": round(self.r2, 4),
                 "fit_rms_mm": round(self.fit_rms_mm, 4), "invariant_rms_mm": round(self.invariant_rms_mm, 4),
-                "mirrored": self.mirrored}
+                "mirrored": self.mirrored, "rotation": float(self.rotation),
+                "translation": [float(v) for v in self.translation]}
+
+    @staticmethod
+    def from_dict(data: dict) -> "Candidate":
+        return Candidate(data["name"], data["score"], data["r2"], data.get("fit_rms_mm", 0.0),
+                         data.get("invariant_rms_mm", 0.0), bool(data.get("mirrored", False)),
+                         float(data.get("rotation", 0.0)), np.array(data.get("translation", [0.0, 0.0])))
 
 
 @dataclass(frozen=True)
