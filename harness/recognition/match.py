@@ -178,7 +178,9 @@ def match(sig: Signature, index: ModelIndex, spec: MatchSpec | None = None) -> M
     hits = _invariant_hits(sig, index, spec)
     best: dict[str, Candidate] = {}
     for row, i, j in _shortlist(hits, spec, index.names):
-        candidate = _local_comparison(sig, index, row, i, j, spec)
+        name = index.names[row]
+        floor = best[name].score if name in best else -1.0
+        candidate = _local_comparison(sig, index, row, i, j, spec, floor)
         if candidate is not None and (candidate.name not in best or candidate.score > best[candidate.name].score):
             best[candidate.name] = candidate
     ranked = tuple(sorted(best.values(), key=lambda c: -c.score))
@@ -315,24 +317,29 @@ def _shortlist(hits: np.ndarray, spec: MatchSpec, names: list[str]) -> list[tupl
     return out
 
 
-def _local_comparison(sig: Signature, index: ModelIndex, row: int, i: int, j: int, spec: MatchSpec) -> Candidate | None:
+def _local_comparison(sig: Signature, index: ModelIndex, row: int, i: int, j: int, spec: MatchSpec,
+                      floor: float = -1.0) -> Candidate | None:
+    """The candidate this placement gives, or None. ``floor``: the score this model already has
+    from another placement; since R^2 <= 1 bounds the score by exp(-(fit/sigma)^2), a placement
+    that cannot beat it skips the costly R^2 (the result is the same, only found faster)."""
     contour, tree = index.contours[row], index._trees[row]
     rotation, translation = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
     points = np.vstack([sig.curve1, sig.curve2])
     rotation, translation = _refine(points, tree, rotation, translation)
     placed = _apply(points, rotation, translation)
     fit = np.sqrt(np.mean(tree.query(placed)[0] ** 2))
-    if fit > spec.point_tol_mm:
-        return None
-    r2 = min(_portion_r2(sig.curve1, contour, tree, rotation, translation, spec),
-             _portion_r2(sig.curve2, contour, tree, rotation, translation, spec))
-    if r2 < spec.r2_min:
+    if fit > spec.point_tol_mm or np.exp(-((fit / spec.fit_sigma_mm) ** 2)) <= floor:
         return None
     ext = _apply(sig.extremes, rotation, translation)
     model_ext = contour[tree.query(ext)[1]]
     inv = float(np.sqrt(np.mean((invariants_of(model_ext) - sig.invariants) ** 2)))
-    if inv > spec.invariant_tol_mm or fit > spec.point_tol_mm:
+    if inv > spec.invariant_tol_mm:  # cheap, so before the R^2 of both portions
         return None
+    r2 = 1.0
+    for portion in (sig.curve1, sig.curve2):  # the worse portion's R^2; the first failure ends it
+        r2 = min(r2, _portion_r2(portion, contour, tree, rotation, translation, spec))
+        if r2 < spec.r2_min:
+            return None
     score = float(r2 * np.exp(-((fit / spec.fit_sigma_mm) ** 2)))
     mirrored = row % 2 == 1
     return Candidate(index.names[row], score, float(r2), float(fit), inv, mirrored, rotation, translation)
