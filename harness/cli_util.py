@@ -17,7 +17,8 @@ def emit(data: Any, as_json: bool, human) -> None:
         human(data)
 
 
-def table(title: str, rows: list[tuple[str, str]]) -> None:
+def table(title: str | None, rows: list[tuple[str, str]]) -> None:
+    """Two columns, keys in bold, as rich draws them on stdout."""
     from rich.console import Console
     from rich.table import Table
 

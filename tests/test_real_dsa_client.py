@@ -1,16 +1,15 @@
 """The DSACON32m client on a scripted link: start-up quirks, skipping, draining, checks."""
 
-import time
 
 import numpy as np
 import pytest
+from fake_link import ReplyLink
 
 from harness.errors import ControllerError, HandError, HandTimeoutError
 from harness.real import dsa_packets as pk
 from harness.real import dsa_payloads as pl
 from harness.real.dsa import DSAClient
 from harness.real.emu_dsa import CONTROLLER, SENSOR, matrix_info
-from harness.real.links import Link
 from harness.real.pad_order import TEXELS
 
 
@@ -18,35 +17,22 @@ def frame_packet(timestamp_ms, value=0):
     return pk.encode_packet(pk.FRAME, pl.encode_frame(timestamp_ms, np.full(TEXELS, value, np.uint16), True))
 
 
-class FakeDsa(Link):
+class FakeDsa(ReplyLink):
     """A controller in a function: ``respond(packet) -> bytes`` (replies), plus bytes already waiting."""
 
     description = "fake DSACON32m"
 
     def __init__(self, respond, waiting=b""):
+        super().__init__(waiting)
         self.respond = respond
         self.reader = pk.PacketReader()
         self.requests = []
-        self._out = bytearray(waiting)
 
     def send(self, data):
         self.reader.feed(data)
         while (packet := self.reader.next()) is not None:
             self.requests.append(packet)
-            self._out += self.respond(packet) or b""
-
-    def recv(self, timeout_s):
-        if self._out:
-            data, self._out = bytes(self._out), bytearray()
-            return data
-        time.sleep(min(timeout_s, 0.002))
-        return b""
-
-    def discard_input(self):
-        self._out.clear()
-
-    def close(self):
-        pass
+            self.reply(self.respond(packet))
 
 
 def controller(overrides=None, frames=()):

@@ -1,15 +1,15 @@
 """The SDH joint-controller client: CAN framing on python-can's virtual bus, retries, limits, e-stop."""
 
 import itertools
-import time
 
 import numpy as np
 import pytest
+from fake_link import ReplyLink
 
 from harness import sdh2
 from harness.errors import ControllerError, HandError, HandLimitError, HandTimeoutError, ProtocolError
 from harness.hand import HandLimits
-from harness.real.links import Link, can_frames, open_can
+from harness.real.links import can_frames, open_can
 from harness.real.sdh import SDHClient, SdhTiming, tightened
 
 FAST = SdhTiming(reply_timeout_s=0.05, retries=2, flush_s=0.0, poll_s=0.0, move_margin_s=0.5,
@@ -17,16 +17,16 @@ FAST = SdhTiming(reply_timeout_s=0.05, retries=2, flush_s=0.0, poll_s=0.0, move_
 _channels = itertools.count()
 
 
-class ScriptedLink(Link):
+class ScriptedLink(ReplyLink):
     """A controller in a function: ``respond(line) -> reply bytes or None``; records every line sent."""
 
     description = "scripted"
 
     def __init__(self, respond):
+        super().__init__()
         self.respond = respond
         self.sent: list[str] = []
         self._partial = b""
-        self._out = bytearray()
         self.broken = False
 
     def send(self, data):
@@ -37,22 +37,7 @@ class ScriptedLink(Link):
             line, self._partial = self._partial.split(b"\n", 1)
             line = line.rstrip(b"\r").decode()
             self.sent.append(line)
-            reply = self.respond(line)
-            if reply:
-                self._out += reply
-
-    def recv(self, timeout_s):
-        if self._out:
-            data, self._out = bytes(self._out), bytearray()
-            return data
-        time.sleep(min(timeout_s, 0.002))
-        return b""
-
-    def discard_input(self):
-        self._out.clear()
-
-    def close(self):
-        pass
+            self.reply(self.respond(line))
 
     def commands(self):
         return [line for line in self.sent if line.strip()]

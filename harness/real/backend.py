@@ -27,7 +27,8 @@ import numpy as np
 from harness.errors import HandError
 from harness.hand import Hand, HandLimits
 from harness.real.config import Connection, resolve
-from harness.real.sdh import SDHClient, SdhTiming, intersect
+from harness.real.sdh import SDHClient, intersect
+from harness.real.timing import CONNECTION_FIELDS, SdhTiming
 from harness.spec import TrialSpec
 
 log = logging.getLogger(__name__)
@@ -116,9 +117,7 @@ class RealHand(Hand):
         from harness.real.dsa import DSAClient
         from harness.real.links import open_can, open_serial
 
-        timing = SdhTiming(reply_timeout_s=connection.reply_timeout_s, retries=connection.retries,
-                           poll_s=connection.poll_s, move_margin_s=connection.move_margin_s,
-                           wait_full_duration=connection.wait_full_duration,
+        timing = SdhTiming(**{name: getattr(connection, name) for name in CONNECTION_FIELDS},
                            estop_timeout_s=min(SdhTiming.estop_timeout_s, connection.reply_timeout_s))
         if connection.sdh_port:
             link = open_serial(connection.sdh_port, connection.sdh_baudrate, "SDH joint controller port")

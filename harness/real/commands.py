@@ -16,6 +16,7 @@ import time
 
 import click
 
+from harness.cli_util import emit, json_option, table
 from harness.errors import HandError
 
 #: Flag name -> ``RealHand.open`` option, in the order ``--help`` lists them.
@@ -54,10 +55,6 @@ def connection_options(f):
     return wrapper
 
 
-def _json_option(f):
-    return click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")(f)
-
-
 def _open(connection: dict, seed: int = 1):
     from harness.real.backend import RealHand
     from harness.spec import TrialSpec
@@ -66,18 +63,7 @@ def _open(connection: dict, seed: int = 1):
 
 
 def _print(data, as_json: bool, rows) -> None:
-    if as_json:
-        click.echo(json.dumps(data))
-        return
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(show_header=False)
-    table.add_column(style="bold")
-    table.add_column()
-    for key, value in rows(data):
-        table.add_row(key, value)
-    Console().print(table)
+    emit(data, as_json, lambda d: table(None, rows(d)))
 
 
 def _floats(values, digits: int = 2) -> str:
@@ -97,7 +83,7 @@ def hand() -> None:
 
 @hand.command()
 @connection_options
-@_json_option
+@json_option
 def info(connection: dict, as_json: bool) -> None:
     """Firmware version, limits and temperatures of the hand (the motors stay unpowered).
 
@@ -125,7 +111,7 @@ def info(connection: dict, as_json: bool) -> None:
 
 @hand.command()
 @connection_options
-@_json_option
+@json_option
 def read(connection: dict, as_json: bool) -> None:
     """The seven joint angles and a summary of one tactile frame.
 
@@ -181,7 +167,7 @@ def parse_assignments(assignments: tuple[str, ...]) -> dict[int, float]:
 @click.argument("assignments", nargs=-1, metavar="AXIS=DEG...")
 @click.option("--velocity", type=float, default=None, metavar="DEG/S", help="Velocity of every axis [default: 40].")
 @connection_options
-@_json_option
+@json_option
 def move(assignments: tuple[str, ...], velocity: float | None, connection: dict, as_json: bool) -> None:
     """Move some axes to angles (deg), checked against the limits; the others keep theirs.
 
@@ -205,7 +191,7 @@ def move(assignments: tuple[str, ...], velocity: float | None, connection: dict,
 
 @hand.command()
 @connection_options
-@_json_option
+@json_option
 def off(connection: dict, as_json: bool) -> None:
     """Emergency stop: power the joint controllers off and hold the angles reached as targets.
 
@@ -236,7 +222,7 @@ def off(connection: dict, as_json: bool) -> None:
 @click.option("--fault", "faults", multiple=True, metavar="FAULT",
               help="Inject a fault, e.g. no-reply:m@3, error:p@2=17, drop-frame@2 (repeatable).")
 @click.option("--serve-seconds", type=float, default=None, help="Stop after this long [default: until Ctrl-C].")
-@_json_option
+@json_option
 def emulate(transport, sdh_tcp_port, tactile_tcp_port, can_interface, can_channel, seed, object_name, faults,
             serve_seconds, as_json) -> None:
     """Run an emulated SDH2 in the foreground: the simulator behind both wire protocols.

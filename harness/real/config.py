@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from harness.errors import ConfigError
+from harness.real.timing import SdhTiming
 
 TACTILE_MODES = ("single", "stream")
 EMULATED_TRANSPORTS = ("can", "tcp")
@@ -43,13 +44,13 @@ class Connection:
     emulate_transport: str = "can"
     #: Fault injections for the emulator, e.g. ``["no-reply:m@3", "drop-frame@2"]`` (``harness.real.faults``).
     emulate_faults: tuple[str, ...] = ()
-    reply_timeout_s: float = 1.0
-    retries: int = 2
-    move_margin_s: float = 10.0
-    poll_s: float = 0.01
+    reply_timeout_s: float = SdhTiming.reply_timeout_s
+    retries: int = SdhTiming.retries
+    move_margin_s: float = SdhTiming.move_margin_s
+    poll_s: float = SdhTiming.poll_s
     #: Wait at least the duration the controller reports for a move (off for the emulator, which
     #: finishes faster than the real hand would).
-    wait_full_duration: bool = True
+    wait_full_duration: bool = SdhTiming.wait_full_duration
     tactile_timeout_s: float = 1.0
     tactile_mode: str = "single"
     tactile_rle: bool = True

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Callable, TypeVar
 
 import numpy as np
@@ -26,6 +26,7 @@ from harness.errors import HandError, HandTimeoutError, ProtocolError
 from harness.hand import HandLimits
 from harness.real.ascii import LineAssembler, Reply, command_name, encode_line, format_command, parse_reply
 from harness.real.links import Link
+from harness.real.timing import SdhTiming
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -39,22 +40,6 @@ DEAD_STATES = frozenset({3, 6})
 CURRENT_COMMANDS = ("ilim", "igrip", "ihold")
 #: Echoed values may be rounded by the firmware; a larger difference is a corrupted reply.
 ECHO_TOLERANCE = 0.02
-
-
-@dataclass(frozen=True)
-class SdhTiming:
-    """Timeouts and retries of the joint-controller client (seconds)."""
-
-    reply_timeout_s: float = 1.0
-    retries: int = 2
-    flush_s: float = 0.05
-    poll_s: float = 0.01
-    #: Allowed beyond the move duration the controller reports, before giving up on a move.
-    move_margin_s: float = 10.0
-    #: Wait at least the reported duration before believing an "idle" state (real hardware may
-    #: report idle before the motion starts); the emulator finishes first, so it can skip this.
-    wait_full_duration: bool = True
-    estop_timeout_s: float = 0.5
 
 
 def tightened(limits: HandLimits, p_min, p_max, vlim) -> HandLimits:

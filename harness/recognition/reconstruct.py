@@ -172,11 +172,17 @@ def _object_frame(vectors: np.ndarray, alpha: np.ndarray) -> np.ndarray:
 def true_contour_in_start_frame(contour_mm: np.ndarray, steps: TrialSteps) -> np.ndarray:
     """The model contour (mm, model frame) placed in the object frame of Fig. 3 (m), using the
     simulator's true pose at step 0: what the reconstruction should have found."""
-    x, z, theta = steps.truth[0]
+    return place_contour(contour_mm, steps.truth[0], steps.s1[0])
+
+
+def place_contour(contour_mm: np.ndarray, pose, origin) -> np.ndarray:
+    """The contour (mm, model frame) at ``pose`` (x, z, theta; m, rad) in the grasp frame, seen
+    from ``origin`` (m): with step 0's true pose and first contact, the object frame of Fig. 3."""
+    x, z, theta = pose
     c, s = np.cos(theta), np.sin(theta)
     pts = np.asarray(contour_mm) / 1000.0
     grasp = pts @ np.array([[c, s], [-s, c]]) + np.array([x, z])
-    return grasp - steps.s1[0]
+    return grasp - np.asarray(origin)
 
 
 def distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:

@@ -16,8 +16,12 @@ import sqlite_utils
 
 from harness.catalog import model_names
 from harness.recognition.match import Candidate
-from harness.recognition.reconstruct import true_contour_in_start_frame
+from harness.recognition.reconstruct import place_contour
 from harness.report.data import DEFAULT_METHOD, AlphaTrack, ReportData, ShapeFigure, TrialRow
+
+
+#: Trial ids per query (well below SQLite's limit on parameters).
+CHUNK = 500
 
 
 def trial_rows(db: sqlite_utils.Database, since: str | None = None, objects: list[str] | None = None,
@@ -36,12 +40,14 @@ def trial_rows(db: sqlite_utils.Database, since: str | None = None, objects: lis
 
 
 def latest_results(db: sqlite_utils.Database, trial_ids: list[int]) -> dict[tuple[int, str], dict]:
-    if not trial_ids:
-        return {}
-    marks = ", ".join("?" * len(trial_ids))
-    rows = db.query(f"select * from results where id in (select max(id) from results where trial_id in ({marks}) "
-                    "group by trial_id, method)", trial_ids)
-    return {(r["trial_id"], r["method"]): r for r in rows}
+    found = {}
+    for start in range(0, len(trial_ids), CHUNK):  # SQLite caps the number of parameters
+        chunk = list(trial_ids[start:start + CHUNK])
+        marks = ", ".join("?" * len(chunk))
+        rows = db.query(f"select * from results where id in (select max(id) from results where trial_id in ({marks}) "
+                        "group by trial_id, method)", chunk)
+        found.update({(r["trial_id"], r["method"]): r for r in rows})
+    return found
 
 
 def collect(db: sqlite_utils.Database, title: str, since: str | None = None, objects: list[str] | None = None,
@@ -49,10 +55,12 @@ def collect(db: sqlite_utils.Database, title: str, since: str | None = None, obj
     trials = trial_rows(db, since, objects, run)
     results = latest_results(db, [t["id"] for t in trials])
     enrolled = set(model_names(db))
+    by_trial: dict[int, list[tuple[str, dict]]] = {}
+    for (trial_id, method), result in results.items():
+        by_trial.setdefault(trial_id, []).append((method, result))
     rows = []
     for trial in trials:
-        found = [(m, r) for (tid, m), r in results.items() if tid == trial["id"]] or [(DEFAULT_METHOD, None)]
-        for method, result in found:
+        for method, result in by_trial.get(trial["id"], [(DEFAULT_METHOD, None)]):
             rows.append(_row(trial, method, result, trial["object"] in enrolled))
     chosen: dict[str, list[int]] = {}
     for trial in trials:
@@ -88,12 +96,8 @@ def shape_figure(db: sqlite_utils.Database, trial_id: int, method: str = DEFAULT
     first = next(db["steps"].rows_where("trial_id = ? and i = 0", [trial_id]), None)
     model = None
     if first is not None and first["true_theta"] is not None and trial["object_contour"]:
-        from harness.recognition.reconstruct import TrialSteps
-
-        steps = TrialSteps(s1=np.array([[first["s1x"], first["s1z"]]]), s2=None, n1=None, n2=None, u1=None, u2=None,
-                           alpha=None, origin=None, l1=None, l2=None,
-                           truth=np.array([[first["true_x"], first["true_z"], first["true_theta"]]]))
-        model = true_contour_in_start_frame(np.array(json.loads(trial["object_contour"])), steps) * 1000.0
+        pose = (first["true_x"], first["true_z"], first["true_theta"])
+        model = place_contour(np.array(json.loads(trial["object_contour"])), pose, (first["s1x"], first["s1z"])) * 1000.0
     results = latest_results(db, [trial_id]).get((trial_id, method))
     recognized, matched = None, None
     if results and results["recognized"]:

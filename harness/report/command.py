@@ -33,6 +33,7 @@ def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
     from harness.report import write_report
     from harness.report.collect import collect
     from harness.report.picture import reports_dir
+    from harness.report.summary import summarise
 
     since = _date(since)
     db = open_db(db_path)
@@ -44,8 +45,6 @@ def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
         paths = write_report(data, folder)
     except OSError as exc:
         raise HarnessError(f"cannot write the report in {folder}: {exc.strerror or exc}") from None
-    from harness.report.summary import summarise
-
     totals = summarise(data)["totals"]
     result = {"folder": str(folder), "index_html": str(paths["index_html"]), "report_md": str(paths["report_md"]),
               "summary": str(paths["summary"]), "figures": len([k for k in paths if k not in
