@@ -57,14 +57,19 @@ def bench_trial(seed: int = 1) -> dict[str, float]:
     from harness.trial import run_trial
 
     spec = TrialSpec()
+    cpu = time.process_time()
     with SimHand(spec, seed=seed) as hand:
         record = run_trial(hand, find_builtin("cylinder"), spec, seed)
+    cpu = time.process_time() - cpu
     return {
         "trial_status": record.status,
         "trial_steps": record.moves,
         "trial_wall_s": round(record.wall_s, 3),
+        "trial_cpu_s": round(cpu, 3),
         "trial_hand_s": round(record.hand_s, 3),
+        "trial_hand_model_s": round(record.hand_model_s, 3),
         "trial_hand_over_wall": round(record.hand_s / record.wall_s, 2),
+        "trial_hand_over_cpu": round(record.hand_s / cpu, 2),
         "trial_step_ms": round(1000 * record.wall_s / max(1, record.moves + record.grasp_steps), 3),
     }
 
@@ -154,8 +159,16 @@ def bench_nightly(seeds: int = 2) -> dict[str, float]:
     return out
 
 
+def bench_sensing() -> dict[str, float]:
+    """Contact localisation: the pads' object-surface contact against the engine's, over grasps
+    from five preshapes and 120 manipulation steps each, on shapes the calibration never saw."""
+    from harness.sim.sensing import collect, figures
+
+    return figures(collect())
+
+
 BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match,
-                                          "nightly": bench_nightly}
+                                          "nightly": bench_nightly, "sensing": bench_sensing}
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:

@@ -11,6 +11,7 @@ before the error travels on, which is the safety rule for the real hand.
 from __future__ import annotations
 
 import logging
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from harness import kinematics, sdh2
 from harness.errors import GraspError, HandLimitError
+from harness.motion import move_time_s
 from harness.spec import GraspSpec, SensorSpec
 from harness.tactile import PadReading, TactileFrame, summarise
 
@@ -120,22 +122,12 @@ class GraspResult:
     contacts: ContactPair
 
 
-def move_time_s(start: np.ndarray, target: np.ndarray, velocity: np.ndarray,
-                acceleration: np.ndarray = sdh2.ALIM_DEG_S2) -> float:
-    """Time of a move on the SDH2: each axis accelerates at its limit up to its velocity
-    (trapezoid, or triangle for short moves), and the move lasts as long as its slowest axis."""
-    distance = np.abs(np.asarray(target, dtype=float) - np.asarray(start, dtype=float))
-    v, a = np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float)
-    cruise = distance >= v * v / a
-    t = np.where(cruise, distance / v + v / a, 2.0 * np.sqrt(distance / a))
-    return float(t.max())
-
-
 @dataclass
 class HandClock:
-    """Time the real hand needs for what was asked of it: moves at their velocity and
-    acceleration limits, frames at the sensor's rate. The simulator runs faster than this; the
-    ratio is a benchmark figure."""
+    """The time model of the real hand: what its controller's profiles (``harness.motion``) and
+    the sensor's frame rate make of what was asked of it. Not a measurement: the backend's own
+    clock (``Hand.time_s``) is that. On ``sim`` the two should agree, which checks the simulated
+    joints (a test and ``trial --json``'s ``hand_model_s`` beside ``hand_s``)."""
 
     hand_s: float = 0.0
     moves: int = 0
@@ -144,6 +136,10 @@ class HandClock:
     def add_move(self, start: np.ndarray, target: np.ndarray, velocity: np.ndarray) -> None:
         self.hand_s += move_time_s(start, target, velocity)
         self.moves += 1
+
+    def add_wait(self, seconds: float) -> None:
+        """The hand holds still on purpose (the grasp settling after the experimenter lets go)."""
+        self.hand_s += seconds
 
     def add_frame(self, frame_rate_hz: float) -> None:
         self.hand_s += 1.0 / frame_rate_hz
@@ -161,6 +157,8 @@ class Hand(ABC):
         self.limits = limits or HandLimits()
         self.clock = HandClock()
         self.velocity_deg_s = np.full(sdh2.N_AXES, sdh2.DEFAULT_VELOCITY_DEG_S)
+        #: The fastest velocity any move has commanded (deg/s), beside what the backend measured.
+        self.max_commanded_deg_s = 0.0
         self._last_target: np.ndarray | None = None
 
     # -- public API ---------------------------------------------------------------------------
@@ -179,7 +177,19 @@ class Hand(ABC):
         self._move(targets, velocity)
         self._last_target = targets
         self.clock.add_move(start, targets, velocity)
+        moving = np.abs(targets - start) > 0
+        if moving.any():
+            self.max_commanded_deg_s = max(self.max_commanded_deg_s, float(velocity[moving].max()))
         return self.joint_angles()
+
+    def time_s(self) -> float:
+        """The backend's own clock (s): simulated time on ``sim``, the wall clock on ``real``."""
+        return self._clock_s()
+
+    @property
+    def max_joint_speed_deg_s(self) -> float | None:
+        """The fastest any axis has turned (deg/s), where the backend measures it (the sim)."""
+        return None
 
     def set_velocity(self, velocity_deg_s: np.ndarray | float) -> None:
         self.velocity_deg_s = self.limits.check_velocities(velocity_deg_s)
@@ -294,6 +304,10 @@ class Hand(ABC):
 
     @abstractmethod
     def _power(self, on: bool) -> None: ...
+
+    def _clock_s(self) -> float:
+        """Backends whose time is the world's (the real hand) use the monotonic wall clock."""
+        return time.monotonic()
 
     def _set_currents(self, currents_a: np.ndarray) -> None:
         """Backends without current control (the simulator) accept and ignore the limits."""

@@ -44,22 +44,26 @@ class SensorSpec:
     ray_depth_out_m: float = 0.0015
     #: Pad stiffness (N per m of indentation): estimates the indentation from the measured force,
     #: and sets the simulator's contact stiffness. A soft skin (1.9 mm at 3 N): one closing step
-    #: (0.38 mm) then adds ~0.6 N, and rho = 1 mm changes the grip by ~0.8 N.
+    #: (0.38 mm) then adds ~0.6 N, and rho = 1 mm changes the grip by ~0.8 N. The simulated distal
+    #: pad measures 1,550-1,590 N/m over its whole length against curved shapes (force over the
+    #: engine's indentation, ``python -m harness.sim.sensing --calibrate``), so one number serves.
     stiffness_n_per_m: float = 1600.0
-    #: The distal pads' calibration: stiffness (N/m) against the contact's arc coordinate (mm),
-    #: interpolated linearly. The simulated pad has its nominal stiffness on the rounded tip and
-    #: is stiffer from where the flat part begins (Bullet meets more contact points there);
-    #: measured with ``python -m harness.sim.calibrate``, as a real pad would be calibrated.
-    distal_stiffness_map: tuple[tuple[float, float], ...] = (
-        (-31.0, 3700.0), (-3.0, 3700.0), (-1.0, 3100.0), (1.0, 2600.0), (3.0, 2250.0), (5.0, 1630.0), (14.0, 1570.0))
-
-    def stiffness_at(self, part: str, u_m: float) -> float:
-        """Stiffness (N/m) of a pad at arc coordinate ``u_m`` (the distal map, else nominal)."""
-        if part != "distal" or not self.distal_stiffness_map:
-            return self.stiffness_n_per_m
-        knots = np.array(self.distal_stiffness_map)
-        return float(np.interp(u_m * 1000.0, knots[:, 0], knots[:, 1]))
     frame_rate_hz: float = 30.0
+    #: The along-pad calibration of the distal pads: the contact estimate's bias (mm, estimate
+    #: minus the engine's contact) against its arc coordinate (mm), subtracted after the vertex
+    #: fit (``harness.tactile.contact_row``). Built with ``python -m harness.sim.sensing
+    #: --calibrate`` on shapes that are not the ones ``harness bench --only sensing`` judges.
+    distal_u_bias: tuple[tuple[float, float], ...] = (
+        (-27.0, -0.18), (-17.0, -0.586), (-15.0, -0.249), (-13.0, -0.057), (-11.0, -0.012), (-9.0, 0.03),
+        (-7.0, -0.055), (-5.0, -0.347), (-3.0, -0.225), (-1.0, -0.377), (1.0, -0.115), (3.0, 0.002), (5.0, 0.009),
+        (7.0, 0.018), (9.0, 0.005), (11.0, 0.021))
+
+    def corrected_u(self, part: str, u_m: float) -> float:
+        """The arc coordinate (m) with the pad's calibrated along-pad bias removed."""
+        if part != "distal" or not self.distal_u_bias:
+            return u_m
+        knots = np.array(self.distal_u_bias)
+        return u_m - float(np.interp(u_m * 1000.0, knots[:, 0], knots[:, 1])) / 1000.0
 
     def validate(self) -> None:
         _positive(self, "counts_per_newton", "spread_m", "ray_depth_in_m", "ray_depth_out_m",
@@ -69,9 +73,9 @@ class SensorSpec:
             raise ConfigError("sensor.dead_cell_fraction must be in [0, 1)")
         if not 0 < self.max_value <= 4095:
             raise ConfigError("sensor.max_value must be in 1..4095 (12-bit cells)")
-        knots = np.array(self.distal_stiffness_map, dtype=float).reshape(-1, 2)
-        if len(knots) and (np.any(np.diff(knots[:, 0]) <= 0) or np.any(knots[:, 1] <= 0)):
-            raise ConfigError("sensor.distal_stiffness_map needs increasing positions and positive stiffnesses")
+        bias = np.array(self.distal_u_bias, dtype=float).reshape(-1, 2)
+        if len(bias) and (np.any(np.diff(bias[:, 0]) <= 0) or not np.all(np.isfinite(bias))):
+            raise ConfigError("sensor.distal_u_bias needs increasing positions and finite biases")
 
 
 @dataclass(frozen=True)
@@ -80,9 +84,9 @@ class SimSpec:
 
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 100
-    #: Physics steps after each move before the next frame (50 ms at 1/240 s): 24 changed no
-    #: figure of a trial but halved the speed; 6 steps of 1/120 s made some trials stall.
-    substeps_per_move: int = 12
+    #: Physics steps after a move's profile has ended before the hand reports it done (then
+    #: more until the joints are still): the servo closing its last error.
+    settle_substeps: int = 0
     contact_damping: float = 20.0
     #: Bullet's soft contact is a spring per contact point. A prism lying across the fingertip
     #: touches all of its collision spheres (``urdf_model.TIP_SPHERES_Y``), one point each, so
@@ -92,12 +96,16 @@ class SimSpec:
     object_mass_kg: float = 0.2
     position_gain: float = 0.1
     gravity: float = 9.81
-    #: Contour points of the simulated prism's hull (the ray target uses the exact contour). 48
-    #: points keep the facets within 0.09 mm of a 40 mm circle; narrow-phase cost grows with it.
-    contour_points: int = 48
+    #: Contour points of the simulated prism's hull (the ray target uses the exact contour). Not
+    #: the facets' depth (0.09 mm at 48 points on a 40 mm circle) but their normals matter: a
+    #: facet turns the contact on a 12 mm fingertip by up to half its angle, which moved the
+    #: engine's contact point 0.6 mm (median) from the exact contour's at 48 points and 0.15 mm
+    #: at 160 (``harness.sim.sensing``).
+    contour_points: int = 160
 
     def validate(self) -> None:
-        _positive(self, "timestep_s", "solver_iterations", "substeps_per_move", "object_mass_kg",
+        _non_negative(self, "settle_substeps")
+        _positive(self, "timestep_s", "solver_iterations", "object_mass_kg",
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
 

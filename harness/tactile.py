@@ -87,8 +87,8 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
     if total <= 0.0:
         return PadReading(layout, values, 0.0, None, None, None, None, None, None, 0.0)
     weights = values.astype(float)
-    rc = np.array([weights.sum(axis=1) @ _ARANGE[: values.shape[0]], weights.sum(axis=0) @ _ARANGE[: values.shape[1]]]) / total
-    u = float(layout.row_u(rc[0]))
+    rc = np.array([contact_row(layout, weights), weights.sum(axis=0) @ _ARANGE[: values.shape[1]] / total])
+    u = float(sensor.corrected_u(layout.part, float(layout.row_u(rc[0]))))
     y = float(layout.col_y(rc[1]))
     (px, pz), (nx, nz) = (a.ravel() for a in layout.surface(u))
     centroid_link = np.array([px, y, pz])
@@ -98,9 +98,47 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
         centroid_hand = link_pose[:3, :3] @ centroid_link + link_pose[:3, 3]
         normal_hand = link_pose[:3, :3] @ normal_link
         tangent_hand = link_pose[:3, :3] @ np.array([-nz, 0.0, nx])  # the surface's d/du
-    indentation = force / sensor.stiffness_at(layout.part, u)
+    indentation = force / sensor.stiffness_n_per_m
     return PadReading(layout, values, force, rc, np.array([u, y]), centroid_link, normal_link,
                       centroid_hand, normal_hand, indentation, tangent_hand)
+
+
+#: Rows whose mean value reaches this share of the peak row's take part in the vertex fit
+#: (measured on the calibration shapes, ``harness.sim.sensing``: 0.1 beat 0.2, 0.35 and 3 rows).
+FIT_SHARE = 0.1
+#: A fitted parabola that falls by less than this share of the peak over the lit rows is no peak.
+FLAT_DROP = 0.2
+
+
+def contact_row(layout: PadLayout, weights: np.ndarray) -> float:
+    """The (fractional) row of the contact's centre: where the pressure along the pad peaks.
+
+    Two biases of the plain centroid are removed. The tip rows have four live cells, the flat
+    rows six, so a centroid of row sums leans towards the flat part; the mean over each row's
+    live cells does not. And a patch of a few rows, or one cut off by the pad's end, pulls the
+    centroid towards the cells it has; the pressure of a curved object on the pad falls off
+    from its centre like a parabola, so the vertex of a parabola fitted to the rows near the
+    peak finds the centre between cells. Where the fit is not a clear peak (fewer than three
+    rows, no clear fall from the middle as under a flat face, or a vertex outside the lit rows),
+    the centroid of the row means is used.
+    """
+    live = layout.live_mask.sum(axis=1)
+    means = np.divide(weights.sum(axis=1), live, out=np.zeros(len(live)), where=live > 0)
+    rows = np.arange(len(means), dtype=float)
+    centroid = float(means @ rows / means.sum())
+    lit = np.flatnonzero(means >= FIT_SHARE * means.max())
+    if len(lit) < 3:
+        return centroid
+    a, b, _ = np.polyfit(rows[lit], means[lit], 2, w=np.sqrt(means[lit]))
+    if a >= 0.0:
+        return centroid
+    vertex = -b / (2.0 * a)
+    if not lit[0] - 1.0 <= vertex <= lit[-1] + 1.0:
+        return centroid
+    reach = max(vertex - lit[0], lit[-1] - vertex)
+    if -a * reach ** 2 < FLAT_DROP * means.max():
+        return centroid  # no peak: a flat face pressed evenly, whose centre is the centroid
+    return float(vertex)
 
 
 def summarise(values: list[np.ndarray], sensor: SensorSpec, link_poses: np.ndarray | None,

@@ -95,7 +95,12 @@ class TrialRecord:
     grasp_force_n: float = 0.0
     reversals: list[tuple[int, str]] = field(default_factory=list)
     wall_s: float = 0.0
+    #: The backend's clock over the trial: simulated time on ``sim``, the wall clock on ``real``.
     hand_s: float = 0.0
+    #: What the real hand's controller profiles and frame rate would need (``HandClock``).
+    hand_model_s: float = 0.0
+    commanded_velocity_deg_s: float = 0.0
+    max_joint_speed_deg_s: float | None = None
     interrupted: bool = False  # Ctrl-C: the caller stores the record, then stops
 
     @property
@@ -122,7 +127,7 @@ def run_trial(hand: Hand, model, spec: TrialSpec, seed: int = 0,
     as 'aborted' with ``interrupted`` set, the hand powered off; the caller stores it and stops."""
     record = TrialRecord(model.name, hand.backend, seed, spec, _now())
     start = time.perf_counter()
-    clock0 = hand.clock.hand_s
+    clock0 = (hand.time_s(), hand.clock.hand_s)
     try:
         grasp = run_grasp(hand, model, spec)
         record.grasp_steps, record.grasp_force_n = grasp.steps, grasp.contacts.force_n
@@ -145,10 +150,13 @@ def run_trial(hand: Hand, model, spec: TrialSpec, seed: int = 0,
     return record
 
 
-def _finish(record: TrialRecord, hand: Hand, start: float, clock0: float) -> None:
+def _finish(record: TrialRecord, hand: Hand, start: float, clock0: tuple[float, float]) -> None:
     record.ended = _now()
     record.wall_s = time.perf_counter() - start
-    record.hand_s = hand.clock.hand_s - clock0
+    record.hand_s = hand.time_s() - clock0[0]
+    record.hand_model_s = hand.clock.hand_s - clock0[1]
+    record.commanded_velocity_deg_s = hand.max_commanded_deg_s
+    record.max_joint_speed_deg_s = hand.max_joint_speed_deg_s
 
 
 def _release(hand: Hand, spec: TrialSpec) -> None:
@@ -221,7 +229,7 @@ class Controller:
             p1=contacts.p1.point, p2=contacts.p2.point, s1=samples[0].point, s2=samples[1].point,
             n1=contacts.p1.normal, n2=contacts.p2.normal, u1=samples[0].u, u2=samples[1].u, d=d, l1=l1, l2=l2,
             delta_alpha=delta, alpha=self.alpha, delta_alpha_paper=delta_paper, alpha_paper=self.alpha_paper,
-            force=contacts.force_n, f1=contacts.p1.force_n, f2=contacts.p2.force_n, hand_s=hand.clock.hand_s,
+            force=contacts.force_n, f1=contacts.p1.force_n, f2=contacts.p2.force_n, hand_s=hand.time_s(),
             true_pose=_truth(hand), est_origin=self.tracker.origin.copy(), pad1=samples[0].pad, pad2=samples[1].pad,
         )
         target, reason = self.plan(contacts, q_cmd)
@@ -317,6 +325,11 @@ def summary(record: TrialRecord) -> dict:
         "grasp_force_n": round(record.grasp_force_n, 3),
         "wall_s": round(record.wall_s, 3),
         "hand_s": round(record.hand_s, 3),
+        "sim_s": round(record.hand_s, 3) if record.backend == "sim" else None,
+        "hand_model_s": round(record.hand_model_s, 3),
+        "commanded_velocity_deg_s": round(record.commanded_velocity_deg_s, 3),
+        "max_joint_speed_deg_s": (None if record.max_joint_speed_deg_s is None
+                                  else round(record.max_joint_speed_deg_s, 3)),
     }
     if alpha.size and all(t is not None for t in truth):
         true_alpha = np.unwrap(np.array([t[2] for t in truth]))

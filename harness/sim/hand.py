@@ -8,11 +8,14 @@ move the object.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from harness import sdh2
 from harness.errors import HandError
 from harness.hand import Hand
+from harness.motion import MoveProfile
 from harness.recognition.models import ObjectModel
 from harness.sim.objects import PlanarPose, SimObject, prism_geometry
 from harness.sim.placement import Placement, plan_placement
@@ -22,9 +25,10 @@ from harness.spec import TrialSpec
 
 #: Angles (deg) at start-up: axis 0 at 0, fingers straight, as the real hand powers up.
 HOME_DEG = np.zeros(sdh2.N_AXES)
-#: Substeps allowed for a large move to settle (a 90 deg turn of axis 0 needs about 0.5 s).
-MAX_SETTLE_SUBSTEPS = 480
-SETTLE_TOLERANCE_DEG = 0.05
+#: After a move's profile has ended, the joints still close their last servo error: the hand
+#: reports the move done once every axis turns slower than this (deg/s), within a cap of substeps.
+STILL_DEG_S = 1.0
+MAX_SETTLE_SUBSTEPS = 240
 
 
 class SimHand(Hand):
@@ -43,7 +47,9 @@ class SimHand(Hand):
         self.placement: Placement | None = None
         self._hold: int | None = None
         self.substeps = 0
+        self._max_speed = 0.0
         self.world.reset_joints(HOME_DEG)
+        self._setpoint = HOME_DEG.copy()
 
     @classmethod
     def open(cls, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False, **options) -> "SimHand":
@@ -77,6 +83,7 @@ class SimHand(Hand):
             self.object.release(self._hold)
             self._hold = None
         self._step(self.spec.placement.settle_steps)
+        self.clock.add_wait(self.spec.placement.settle_steps * self.spec.sim.timestep_s)
 
     def object_truth(self) -> PlanarPose | None:
         """True pose of the object (the simulator's privilege; recorded to score estimates)."""
@@ -100,31 +107,49 @@ class SimHand(Hand):
         return self.world.joint_angles()
 
     def _move(self, targets_deg: np.ndarray, velocity_deg_s: np.ndarray) -> None:
+        """Follow the controller's profile (``harness.motion``) substep by substep, so no joint
+        turns faster or accelerates harder than the SDH2's would, then wait until the hand would
+        report the move done (every axis nearly still)."""
         if not self.world.powered:
             raise HandError("the simulated hand is powered off")
+        profile = MoveProfile.plan(self._setpoint, targets_deg, velocity_deg_s)
+        dt = self.spec.sim.timestep_s
+        for k in range(1, math.ceil(profile.duration_s / dt - 1e-9) + 1):
+            self.world.command(*profile.at(k * dt))
+            self._step(1)
         self.world.command(targets_deg)
-        self._step(self.spec.sim.substeps_per_move)
+        self._setpoint = np.array(targets_deg, dtype=float)
+        self._step(self.spec.sim.settle_substeps)
         extra = 0
-        while extra < MAX_SETTLE_SUBSTEPS and self._far_from(targets_deg):
-            self._step(self.spec.sim.substeps_per_move)
-            extra += self.spec.sim.substeps_per_move
+        while extra < MAX_SETTLE_SUBSTEPS and self.world.joint_speeds().max() > STILL_DEG_S:
+            self._step(1)
+            extra += 1
 
-    def _far_from(self, targets_deg: np.ndarray) -> bool:
-        """Still moving towards a target no contact blocks (free axes only: a finger pressing on
-        the object stops short of its target by design)."""
-        if self.object is not None:
-            return False
-        return bool(np.max(np.abs(self.world.joint_angles() - targets_deg)) > SETTLE_TOLERANCE_DEG)
+    @property
+    def max_joint_speed_deg_s(self) -> float:
+        """The fastest any axis turned in any substep so far (deg/s), measured in the physics."""
+        return self._max_speed
 
     def _read_tactile_values(self) -> tuple[list[np.ndarray], float]:
+        """The next frame the DSACON32m would send: the world runs on for one frame period (the
+        hand holding still), then the pads are read as they are at that instant."""
+        self._step(max(1, round(1.0 / (self.sensor.frame_rate_hz * self.spec.sim.timestep_s))))
         return self.tactile.read(self.object), self.sim_time_s
+
+    def _clock_s(self) -> float:
+        return self.sim_time_s
 
     def _power(self, on: bool) -> None:
         self.world.power(on)
+        if on:  # powered on again, the controller starts from where the joints are
+            self._setpoint = self.world.joint_angles()
+            self.world.command(self._setpoint)
 
     def _close(self) -> None:
         self.world.close()
 
     def _step(self, n: int) -> None:
-        self.world.step(n)
+        for _ in range(n):
+            self.world.step(1)
+            self._max_speed = max(self._max_speed, float(self.world.joint_speeds().max()))
         self.substeps += n

@@ -18,6 +18,9 @@ from pathlib import Path
 from harness import sdh2
 
 URDF_PATH = Path(__file__).resolve().parents[2] / "urdf" / "sdh2.urdf"
+#: The variant PyBullet loads: the same model, the distal pad's columns as capsules
+#: (``_distal_collision``), a shape plain URDF parsers such as yourdfpy do not know.
+SIM_URDF_PATH = URDF_PATH.with_name("sdh2_pybullet.urdf")
 #: Across-finger positions (m) of the spheres the rounded fingertip collides with.
 TIP_SPHERES_Y = (-0.010, -0.005, 0.0, 0.005, 0.010)
 
@@ -51,6 +54,8 @@ class Solid:
     def geometry_xml(self) -> str:
         if self.kind == "sphere":
             return '<sphere radius="{:.6g}"/>'.format(*self.size)
+        if self.kind == "capsule":
+            return '<capsule radius="{:.6g}" length="{:.6g}"/>'.format(*self.size)
         if self.kind == "box":
             return '<box size="{:.6g} {:.6g} {:.6g}"/>'.format(*self.size)
         return '<cylinder radius="{:.6g}" length="{:.6g}"/>'.format(*self.size)
@@ -122,7 +127,7 @@ def _joint(name, kind, parent, child, xyz, rpy=(0, 0, 0), axis=None, limit=None,
     return "\n".join(lines)
 
 
-def _distal_collision() -> list[Solid]:
+def _distal_collision(capsules: bool = False) -> list[Solid]:
     """The distal pad as five columns across the finger: each a cylinder along the link (the
     flat part) ending in a sphere on the tip axis (the rounded tip).
 
@@ -130,13 +135,20 @@ def _distal_collision() -> list[Solid]:
     then the tip's arc. Why not a box and a cylinder: a prism lying across them is a line
     contact, for which Bullet's manifold holds anywhere from 1 to 4 points, each a spring of the
     contact stiffness, so the pad's stiffness would jump as points come and go. Across the
-    finger the columns are curved, so a prism meets each column at one point; Bullet's search
-    for more points turns the smaller shape about its own centre, which leaves a sphere's
-    contact, and a column's on a curved object, where it is. So a prism across the pad meets
-    five springs. Between columns the surface dips 0.26 mm.
+    finger the columns are curved, so a prism meets each column at one point. So a prism across
+    the pad meets five springs. Between columns the surface dips 0.26 mm.
+
+    With ``capsules`` (what PyBullet loads) each column is one capsule of the same outline. A
+    cylinder and its sphere are two shapes to Bullet: an object near the end of the flat part
+    touched the cylinder's rim and the sphere at once, 3-6 mm apart, and the engine's contact
+    sat up to 1.3 mm from where the object touched the pad (``harness.sim.sensing``). A capsule
+    gives one contact point where the surfaces meet. Capsules are not in the URDF standard, so
+    the published model (``URDF_PATH``) keeps the cylinder and sphere.
     """
     flat = sdh2.L2 - sdh2.TIP_RADIUS
     r = sdh2.TIP_RADIUS
+    if capsules:
+        return [Solid("capsule", (r, flat), (0.0, y, flat / 2)) for y in TIP_SPHERES_Y]
     return [Solid("cylinder", (r, flat), (0.0, y, flat / 2)) for y in TIP_SPHERES_Y] + [
         Solid("sphere", (r,), (0.0, y, flat)) for y in TIP_SPHERES_Y]
 
@@ -158,7 +170,7 @@ def _limit(axis: int, effort: float) -> tuple[float, float, float, float]:
 
 
 def _chain(prefix: str, parent: str, base_xyz, base_rpy, base_joint, base_axis, axes, base_kind="revolute",
-           mimic=None) -> list[str]:
+           mimic=None, capsules: bool = False) -> list[str]:
     """Base link (knuckle or fixed thumb base), proximal, distal and tip frame of one finger.
 
     ROS names them ``<prefix>1_link`` .. ``<prefix>3_tip_link`` (``sdh_finger_11_link``, ``sdh_thumb_2_joint``).
@@ -174,7 +186,7 @@ def _chain(prefix: str, parent: str, base_xyz, base_rpy, base_joint, base_axis, 
         _link(f"{prefix}2_link", proximal, sdh2.MASS_PROXIMAL, "dark"),
         _joint(f"{prefix}2_joint", "revolute", f"{prefix}1_link", f"{prefix}2_link", (0, 0, sdh2.KNUCKLE_TO_PROXIMAL),
                axis=(0, 1, 0), limit=_limit(prox_axis, sdh2.TORQUE_PROXIMAL)),
-        _link(f"{prefix}3_link", distal, sdh2.MASS_DISTAL, "dark", collision=_distal_collision()),
+        _link(f"{prefix}3_link", distal, sdh2.MASS_DISTAL, "dark", collision=_distal_collision(capsules)),
         _joint(f"{prefix}3_joint", "revolute", f"{prefix}2_link", f"{prefix}3_link", (0, 0, sdh2.L1),
                axis=(0, 1, 0), limit=_limit(dist_axis, sdh2.TORQUE_DISTAL)),
         _frame(f"{prefix}3_tip_link"),
@@ -182,8 +194,9 @@ def _chain(prefix: str, parent: str, base_xyz, base_rpy, base_joint, base_axis, 
     ]
 
 
-def render_urdf() -> str:
-    """The SDH2 model as URDF text (ROS joint and link names, SDH limits)."""
+def render_urdf(capsules: bool = False) -> str:
+    """The SDH2 model as URDF text (ROS joint and link names, SDH limits); ``capsules`` for the
+    variant PyBullet loads."""
     palm_h = sdh2.KNUCKLE_XYZ[2]
     palm = [Solid("cylinder", (0.048, palm_h), (0.0, 0.0, palm_h / 2))]
     palm_link = _link("sdh_palm_link", palm, sdh2.MASS_PALM, "grey", com=(0.0, 0.0, sdh2.PALM_COM_Z))
@@ -194,10 +207,12 @@ def render_urdf() -> str:
         '  <material name="grey"><color rgba="0.6 0.6 0.6 1"/></material>',
         '  <material name="dark"><color rgba="0.25 0.25 0.3 1"/></material>',
         palm_link,
-        *_chain("sdh_finger_1", "sdh_palm_link", sdh2.KNUCKLE_XYZ, (0, 0, math.pi), "sdh_knuckle_joint", (0, 0, 1), (5, 6)),
+        *_chain("sdh_finger_1", "sdh_palm_link", sdh2.KNUCKLE_XYZ, (0, 0, math.pi), "sdh_knuckle_joint", (0, 0, 1), (5, 6),
+                capsules=capsules),
         *_chain("sdh_finger_2", "sdh_palm_link", sdh2.FINGER21_XYZ, (0, 0, math.pi), "sdh_finger_21_joint", (0, 0, -1),
-                (1, 2), mimic="sdh_knuckle_joint"),
-        *_chain("sdh_thumb_", "sdh_palm_link", sdh2.THUMB1_XYZ, (0, 0, 0), "sdh_thumb_1_joint", None, (3, 4), base_kind="fixed"),
+                (1, 2), mimic="sdh_knuckle_joint", capsules=capsules),
+        *_chain("sdh_thumb_", "sdh_palm_link", sdh2.THUMB1_XYZ, (0, 0, 0), "sdh_thumb_1_joint", None, (3, 4), base_kind="fixed",
+                capsules=capsules),
         "</robot>",
         "",
     ]
@@ -205,8 +220,9 @@ def render_urdf() -> str:
 
 
 def main() -> None:
-    URDF_PATH.write_text(render_urdf())
-    print(f"wrote {URDF_PATH}")
+    for path, capsules in ((URDF_PATH, False), (SIM_URDF_PATH, True)):
+        path.write_text(render_urdf(capsules))
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ import pybullet as pb
 
 from harness import sdh2
 from harness.errors import BackendError
-from harness.sim.urdf_model import URDF_PATH
+from harness.sim.urdf_model import SIM_URDF_PATH
 from harness.spec import SensorSpec, SimSpec
 
 HAND_GROUP, OBJECT_GROUP = 1, 2
@@ -41,7 +41,7 @@ class World:
         )
         pb.setGravity(0, 0, 0, physicsClientId=self.client)
         flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER
-        self.hand = pb.loadURDF(str(URDF_PATH), useFixedBase=True, flags=flags, physicsClientId=self.client)
+        self.hand = pb.loadURDF(str(SIM_URDF_PATH), useFixedBase=True, flags=flags, physicsClientId=self.client)
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
         for j in range(pb.getNumJoints(self.hand, physicsClientId=self.client)):
@@ -78,14 +78,16 @@ class World:
         self.command(q_deg)
 
     # -- running ------------------------------------------------------------------------------
-    def command(self, q_deg: np.ndarray) -> None:
-        """Position targets for the seven axes (the servos run during ``step``)."""
+    def command(self, q_deg: np.ndarray, qd_deg_s: np.ndarray | None = None) -> None:
+        """Position (and velocity) setpoints for the seven axes; the servos run during ``step``.
+        The velocity is the profile's, fed forward so the joint follows the setpoint without lag."""
         if not self.powered:
             return
+        velocities = np.zeros(sdh2.N_AXES) if qd_deg_s is None else np.radians(qd_deg_s)
         pb.setJointMotorControlArray(
             self.hand, self.axis_joints, pb.POSITION_CONTROL, targetPositions=np.radians(q_deg).tolist(),
-            forces=self.torques.tolist(), positionGains=[self.sim.position_gain] * sdh2.N_AXES,
-            physicsClientId=self.client,
+            targetVelocities=velocities.tolist(), forces=self.torques.tolist(),
+            positionGains=[self.sim.position_gain] * sdh2.N_AXES, physicsClientId=self.client,
         )
 
     def power(self, on: bool) -> None:
@@ -105,6 +107,11 @@ class World:
     def joint_angles(self) -> np.ndarray:
         states = pb.getJointStates(self.hand, self.axis_joints, physicsClientId=self.client)
         return np.degrees([s[0] for s in states])
+
+    def joint_speeds(self) -> np.ndarray:
+        """Angular speeds of the seven axes (deg/s), as the joints turn now."""
+        states = pb.getJointStates(self.hand, self.axis_joints, physicsClientId=self.client)
+        return np.degrees([abs(s[1]) for s in states])
 
     def link_poses(self, links: list[int]) -> tuple[np.ndarray, np.ndarray]:
         """World rotation matrices (n, 3, 3) and origins (n, 3) of hand links (URDF frames)."""

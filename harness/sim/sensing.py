@@ -1,0 +1,193 @@
+"""How well the pads locate the contact: the tactile estimate against the engine's contacts.
+
+Runs the grasp and the manipulation loop on a set of shapes and, at every tactile frame, compares
+each finger's estimated object-surface contact (``Contact.surface``: the cell centroid on the
+pad, moved in by the indentation) with the engine's (``harness.sim.contact_truth``). The rolling
+contacts sweep the pads from the joint end to the tip rows, so the samples cover the whole
+pad. Two uses, on disjoint shape sets:
+
+* calibration (``CALIBRATION_SHAPES``): the along-pad bias per arc coordinate, which becomes
+  ``SensorSpec.distal_u_bias``, and the pad's stiffness along it, which showed that one number
+  (``SensorSpec.stiffness_n_per_m``) serves (``python -m harness.sim.sensing --calibrate``);
+* evaluation (``EVALUATION_SHAPES``, ``harness bench --only sensing``): the error figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from harness import kinematics
+from harness.errors import HarnessError
+from harness.grasp import run_grasp
+from harness.recognition.models import ObjectModel
+from harness.recognition.shapes import build_shape
+from harness.sim.contact_truth import true_contacts
+from harness.sim.hand import SimHand
+from harness.spec import TrialSpec
+from harness.trial import Controller, Stop, TrialRecord
+
+#: Shapes the calibration is built on (none of them is judged with it).
+CALIBRATION_SHAPES = (("cylinder", {"r": 18.0}), ("cylinder", {"r": 30.0}), ("cylinder", {"r": 55.0}),
+                      ("ellipse", {"a": 45.0, "b": 28.0}), ("rounded-rect", {"w": 60.0, "h": 44.0, "r": 14.0}))
+#: Shapes the error is judged on: Table II's and two others, none used for calibration.
+EVALUATION_SHAPES = (("cylinder", {"r": 40.0}), ("ellipse", {"a": 37.0, "b": 20.0}),
+                     ("object-1", {}), ("superellipse", {"a": 34.0, "b": 28.0, "n": 3.0}),
+                     ("cylinder", {"r": 24.0}))
+
+
+@dataclass(frozen=True)
+class ContactSample:
+    """One finger at one frame: where the pads put the contact and where the engine has it."""
+
+    shape: str
+    finger: int
+    part: str
+    u: float  # the estimate's arc coordinate on its pad (m)
+    along_m: float  # error along the pad's tangent (estimate - truth)
+    normal_m: float  # error along the pad's normal
+    force_n: float
+    u_true: float  # the engine's contact, as an arc coordinate on the same pad (m)
+    depth_true_m: float  # how deep the engine's contact lies below the undeformed pad surface
+    values: np.ndarray  # the pad's cell values, to compare estimators on the same frames
+
+    @property
+    def error_m(self) -> float:
+        return float(np.hypot(self.along_m, self.normal_m))
+
+
+def _model(kind: str, params: dict) -> ObjectModel:
+    contour, resolved = build_shape(kind, params)
+    label = kind + "".join(f"-{v:g}" for v in resolved.values()) if params else kind
+    return ObjectModel(label, kind, contour, params=resolved)
+
+
+#: Preshape tip angles (deg from vertical) the grasps start from: the contact then lands, and
+#: rolls, on different parts of the pad, from the flat part's far end (-30) to the tip (40);
+#: 22.5 is the default grasp's.
+TIP_ANGLES_DEG = (-30.0, -15.0, 0.0, 22.5, 40.0)
+
+
+def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: TrialSpec | None = None,
+            tip_angles_deg=TIP_ANGLES_DEG, min_force_n: float = 0.5) -> list[ContactSample]:
+    """Samples over the grasp and ``steps`` manipulation steps of each shape from each preshape."""
+    base = spec or TrialSpec()
+    samples: list[ContactSample] = []
+    for kind, params in shapes:
+        model = _model(kind, params)
+        for tip in tip_angles_deg:
+            spec = replace(base, grasp=replace(base.grasp, tip_angle_deg=float(tip))).validate()
+            with SimHand(spec, seed=seed) as hand:
+                _watch(hand, model.name, samples, min_force_n)
+                try:
+                    run_grasp(hand, model, spec)
+                    hand.let_go()
+                    controller = Controller(hand, spec, TrialRecord(model.name, "sim", seed, spec, ""))
+                    for index in range(steps):
+                        controller.step(index)
+                except (Stop, HarnessError):
+                    pass
+    return samples
+
+
+def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n: float) -> None:
+    """Compare every frame the hand reads with the engine's contacts at that instant."""
+    read = hand.read_tactile
+
+    def read_and_compare():
+        frame = read()
+        truth = true_contacts(hand)
+        pair = hand.contact_points(frame)
+        for finger, contact in ((0, pair.p1), (2, pair.p2)):
+            if contact is None or contact.pad.force_n < min_force_n:
+                continue
+            layout = contact.pad.layout
+            if (finger, layout.part) not in truth:
+                continue
+            point = truth[finger, layout.part][0]
+            error = contact.surface - kinematics.grasp_plane(point)
+            pose = kinematics.pad_link_poses(hand.joint_angles())[layout.matrix_index]
+            local = pose[:3, :3].T @ (point - pose[:3, 3])
+            u_true = float(layout.u_of(local[[0, 2]]))
+            surface, normal = (a.ravel() for a in layout.surface(u_true))
+            samples.append(ContactSample(shape, finger, layout.part, contact.u, float(error @ contact.tangent),
+                                         float(error @ contact.normal), contact.pad.force_n, u_true,
+                                         float((surface - local[[0, 2]]) @ normal), contact.pad.values.copy()))
+        return frame
+
+    hand.read_tactile = read_and_compare
+
+
+def figures(samples: list[ContactSample]) -> dict[str, float]:
+    """The error figures ``harness bench --only sensing`` prints (mm)."""
+    if not samples:
+        return {"contact_samples": 0}
+    error = np.array([s.error_m for s in samples]) * 1000.0
+    along = np.abs([s.along_m for s in samples]) * 1000.0
+    normal = np.abs([s.normal_m for s in samples]) * 1000.0
+    return {
+        "contact_samples": len(samples),
+        "contact_error_median_mm": round(float(np.median(error)), 3),
+        "contact_error_p95_mm": round(float(np.percentile(error, 95)), 3),
+        "contact_error_along_median_mm": round(float(np.median(along)), 3),
+        "contact_error_normal_median_mm": round(float(np.median(normal)), 3),
+        "contact_u_span_mm": round(1000.0 * (max(s.u for s in samples) - min(s.u for s in samples)), 1),
+    }
+
+
+def bias_table(samples: list[ContactSample], part: str = "distal", bin_mm: float = 2.0,
+               min_samples: int = 10) -> tuple[tuple[float, float], ...]:
+    """Median along-pad error (mm) per ``bin_mm`` of arc coordinate: the calibration's knots."""
+    mine = [s for s in samples if s.part == part]
+    if not mine:
+        return ()
+    u = np.array([s.u for s in mine]) * 1000.0
+    along = np.array([s.along_m for s in mine]) * 1000.0
+    knots = []
+    for centre in np.arange(np.floor(u.min() / bin_mm) * bin_mm + bin_mm / 2, u.max() + bin_mm, bin_mm):
+        inside = np.abs(u - centre) <= bin_mm / 2
+        if inside.sum() >= min_samples:
+            knots.append((round(float(centre), 2), round(float(np.median(along[inside])), 3)))
+    return tuple(knots)
+
+
+def stiffness_table(samples: list[ContactSample], part: str = "distal", bin_mm: float = 2.0,
+                    min_samples: int = 5, min_depth_m: float = 3e-4) -> tuple[tuple[float, float], ...]:
+    """Median pad stiffness (N/m: force over the engine's indentation) per bin of arc coordinate."""
+    mine = [s for s in samples if s.part == part and s.depth_true_m > min_depth_m]
+    if not mine:
+        return ()
+    u = np.array([s.u_true for s in mine]) * 1000.0
+    k = np.array([s.force_n / s.depth_true_m for s in mine])
+    knots = []
+    for centre in np.arange(np.floor(u.min() / bin_mm) * bin_mm + bin_mm / 2, u.max() + bin_mm, bin_mm):
+        inside = np.abs(u - centre) <= bin_mm / 2
+        if inside.sum() >= min_samples:
+            knots.append((round(float(centre), 2), round(float(np.median(k[inside])), -1)))
+    return tuple(knots)
+
+
+def calibrate(shapes=CALIBRATION_SHAPES) -> dict[str, tuple[tuple[float, float], ...]]:
+    """The distal pads' two maps, measured without any along-pad correction applied."""
+    base = TrialSpec()
+    spec = replace(base, sensor=replace(base.sensor, distal_u_bias=())).validate()
+    samples = collect(shapes, spec=spec)
+    return {"distal_u_bias": bias_table(samples), "stiffness (N/m) per arc coordinate": stiffness_table(samples)}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calibrate", action="store_true", help="measure the maps on the calibration shapes")
+    args = parser.parse_args(argv)
+    if args.calibrate:
+        for key, knots in calibrate().items():
+            print(f"{key} = {knots}")
+        return
+    for key, value in figures(collect()).items():
+        print(f"{key:34s} {value}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""Where a pad puts the contact along itself (``harness.tactile.contact_row``), and how well the
+simulated pads locate it against the engine's contacts over the whole pad."""
+
+import numpy as np
+import pytest
+
+from harness.pads import PAD_BY_NAME
+from harness.tactile import contact_row
+
+DISTAL = PAD_BY_NAME["finger0_distal"]
+PROXIMAL = PAD_BY_NAME["finger0_proximal"]
+
+
+def _pressed(layout, centre_row: float, half_width_rows: float, peak: float = 400.0) -> np.ndarray:
+    """Cell values of a curved object pressed into the pad: a parabola along it, clipped at 0."""
+    rows = np.arange(layout.rows, dtype=float)[:, None]
+    profile = peak * np.clip(1.0 - ((rows - centre_row) / half_width_rows) ** 2, 0.0, None)
+    return np.where(layout.live_mask, np.broadcast_to(profile, layout.live_mask.shape), 0.0)
+
+
+@pytest.mark.parametrize("centre", [3.0, 3.3, 5.5, 7.75, 9.4, 10.5])
+def test_a_curved_contact_is_found_between_cells(centre):
+    assert contact_row(DISTAL, _pressed(DISTAL, centre, 2.6)) == pytest.approx(centre, abs=0.05)
+
+
+def test_the_tip_rows_with_fewer_cells_do_not_pull_the_contact_towards_the_joint():
+    values = _pressed(DISTAL, 8.6, 3.0)  # straddles the flat rows (6 cells) and the tip rows (4)
+    plain_centroid = values.sum(axis=1) @ np.arange(DISTAL.rows) / values.sum()
+    assert plain_centroid < 8.4  # the bias this estimator removes
+    assert contact_row(DISTAL, values) == pytest.approx(8.6, abs=0.05)
+
+
+def test_a_patch_cut_off_by_the_pad_end_is_still_centred_where_it_presses():
+    values = _pressed(DISTAL, 12.2, 2.8)  # the centre lies beyond the last row's centre
+    plain_centroid = values.sum(axis=1) @ np.arange(DISTAL.rows) / values.sum()
+    assert plain_centroid < 11.5
+    assert contact_row(DISTAL, values) == pytest.approx(12.2, abs=0.1)
+
+
+def test_a_flat_face_pressed_evenly_is_centred_by_its_centroid():
+    values = np.zeros((PROXIMAL.rows, PROXIMAL.cols))
+    values[4:9] = 300.0
+    assert contact_row(PROXIMAL, values) == pytest.approx(6.0, abs=1e-9)
+
+
+def test_pads_locate_contacts_from_the_flat_part_to_the_tip_on_shapes_they_were_not_calibrated_on():
+    """The estimate against the engine's contacts, from three preshapes, on an evaluation shape."""
+    from harness.sim import sensing
+
+    samples = sensing.collect(sensing.EVALUATION_SHAPES[1:2], steps=40, tip_angles_deg=(-30.0, 22.5))
+    assert {s.shape for s in samples}.isdisjoint({sensing._model(k, p).name for k, p in sensing.CALIBRATION_SHAPES})
+    u = np.array([s.u_true for s in samples])
+    assert u.min() < -0.009 and u.max() > 0.008  # both the flat part and the rounded tip
+    error = np.array([s.error_m for s in samples])
+    assert np.median(error[u > 0.0]) < 0.3e-3
+    assert np.median(error[u < -0.005]) < 1.0e-3  # the flat part: see the README on Bullet's manifold
+    centroid_error = []
+    for s in samples:
+        layout = PAD_BY_NAME[f"finger{s.finger}_{s.part}"]
+        centroid = s.values.sum(axis=1) @ np.arange(layout.rows) / s.values.sum()
+        centroid_error.append(abs(float(layout.row_u(centroid)) - s.u_true))
+    assert np.median(np.abs([s.u - s.u_true for s in samples])) < np.median(centroid_error)
