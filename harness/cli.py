@@ -15,6 +15,7 @@ import click
 from harness import __version__
 from harness.cli_util import config_option, db_option, emit, json_option, table
 from harness.errors import HarnessError
+from harness.export.command import export
 from harness.nightly.command import nightly
 from harness.real.commands import connection_options, emulate, hand
 from harness.report.command import report
@@ -493,6 +494,7 @@ cli.add_command(hand)
 cli.add_command(emulate)
 cli.add_command(report)
 cli.add_command(nightly)
+cli.add_command(export)
 
 
 def main(argv: list[str] | None = None) -> int:

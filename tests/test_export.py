@@ -1,0 +1,146 @@
+"""``harness export``: MCAP read back with the mcap reader (channels, one message per step, the
+trial's clock, images that match the values), npz with numpy.load (per-step frames), CSV with
+units in its header; bad input is one line and writes nothing."""
+
+import base64
+import csv
+import json
+from collections import Counter
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from harness.db import open_db
+from harness.pads import PADS
+from harness.store import load_trial
+from conftest import run_cli
+
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory):
+    """One short sim trial (1 cycle) in a database of its own."""
+    from harness.recognition.models import find_builtin
+    from harness.runner import run_and_store
+    from harness.spec import load_trial_spec
+
+    path = tmp_path_factory.mktemp("export") / "trials.sqlite"
+    db = open_db(path)
+    spec = load_trial_spec(None, {"manipulation.cycles": 1})
+    outcome = run_and_store(db, "sim", find_builtin("cylinder"), spec, 3)
+    return path, outcome.trial_id, load_trial(db, outcome.trial_id)
+
+
+def _messages(path):
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        out = [(channel.topic, schema.name, message.log_time, json.loads(message.data))
+               for schema, channel, message in reader.iter_messages()]
+    return out
+
+
+def test_mcap_has_joint_and_tactile_channels_with_one_message_per_step(stored, tmp_path, capsys):
+    db, trial_id, trial = stored
+    out = tmp_path / "t.mcap"
+    status, stdout, _ = run_cli(capsys, "export", str(trial_id), "--out", str(out), "--db", str(db))
+    assert status == 0 and str(out) in stdout
+    messages = _messages(out)
+    counts = Counter(topic for topic, *_ in messages)
+    n = len(trial["steps"])
+    per_step = ["/joint_states/measured", "/joint_states/commanded", "/contacts", "/contacts/points",
+                "/object/estimated_pose", "/object/true_pose", "/trial/step"]
+    per_step += [f"/tactile/{pad.name}/{kind}" for pad in PADS for kind in ("image", "values")]
+    assert {topic: counts[topic] for topic in per_step} == {topic: n for topic in per_step}
+    schemas = {topic: schema for topic, schema, *_ in messages}
+    assert schemas["/tactile/finger0_distal/image"] == "foxglove.RawImage"
+    assert schemas["/object/true_pose"] == "foxglove.PoseInFrame"
+    assert schemas["/tf"] == "foxglove.FrameTransform"
+    assert schemas["/reconstruction/points"] == "foxglove.PointCloud"
+    # the trial's own clock: each step's joint state is stamped with its stored hand_s
+    stamps = [t for topic, _, t, _ in messages if topic == "/joint_states/measured"]
+    assert stamps == [round(s["hand_s"] * 1e9) for s in trial["steps"]]
+    joints = next(m for topic, _, _, m in messages if topic == "/joint_states/commanded")
+    assert joints["name"][0] == "sdh_knuckle_joint"
+    assert np.allclose(joints["position_deg"], trial["steps"][0]["q_cmd"])
+
+
+def test_mcap_pad_images_show_the_values_of_the_same_frame(stored, tmp_path, capsys):
+    db, trial_id, trial = stored
+    out = tmp_path / "t.mcap"
+    run_cli(capsys, "export", str(trial_id), "--out", str(out), "--db", str(db))
+    messages = _messages(out)
+    images = [m for topic, _, _, m in messages if topic == "/tactile/finger0_distal/image"]
+    values = [m for topic, _, _, m in messages if topic == "/tactile/finger0_distal/values"]
+    touched = [k for k, v in enumerate(values) if v["contact_cells"]]
+    assert touched, "f1's distal pad touched the object in some step"
+    k = touched[len(touched) // 2]
+    pixels = np.frombuffer(base64.b64decode(images[k]["data"]), dtype=np.uint8)
+    counts = np.array(values[k]["counts"])
+    assert (images[k]["width"], images[k]["height"]) == (values[k]["cols"], values[k]["rows"])
+    assert np.array_equal(pixels, np.round(counts * 255 / 4095).astype(np.uint8))
+    recon = next(m for topic, _, _, m in messages if topic == "/reconstruction/points")
+    assert len(base64.b64decode(recon["data"])) == recon["point_stride"] * 2 * len(trial["steps"])
+
+
+def test_npz_holds_per_step_frames_and_units(stored, tmp_path, capsys):
+    db, trial_id, trial = stored
+    out = tmp_path / "t.npz"
+    assert run_cli(capsys, "export", str(trial_id), "--out", str(out), "--db", str(db))[0] == 0
+    data = np.load(out, allow_pickle=False)
+    steps = trial["steps"]
+    assert data["frames_counts"].shape == (len(steps), 486)
+    assert np.array_equal(data["frames_counts"], np.array([s["frame"] for s in steps]))
+    distal = data["frame_finger2_distal_counts"]
+    assert distal.shape == (len(steps), 13, 6) and distal.sum() > 0
+    assert np.allclose(data["q_deg"], [s["q"] for s in steps])
+    assert np.allclose(data["alpha_rad"], [s["alpha"] for s in steps])
+    assert np.allclose(data["true_theta_rad"], [s["true_theta"] for s in steps])
+    meta = json.loads(str(data["metadata"]))
+    assert meta["units"]["alpha_paper_rad"]["unit"] == "rad" and meta["units"]["force_n"]["unit"] == "N"
+    assert meta["trial"]["id"] == trial_id and meta["ros_joints"][0] == "sdh_knuckle_joint"
+
+
+def test_csv_header_names_units_and_rows_are_steps(stored, tmp_path, capsys):
+    db, trial_id, trial = stored
+    out = tmp_path / "t.csv"
+    assert run_cli(capsys, "export", str(trial_id), "--out", str(out), "--db", str(db))[0] == 0
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    header = list(rows[0])
+    for key in ("hand_s", "q_knuckle_deg", "q_cmd_finger2_distal_deg", "p1_x_m", "alpha_rad", "alpha_paper_rad",
+                "force_n", "true_theta_rad"):
+        assert key in header
+    assert len(rows) == len(trial["steps"])
+    assert np.allclose([float(r["alpha_rad"]) for r in rows], [s["alpha"] for s in trial["steps"]])
+
+
+def test_several_trials_go_to_a_folder(stored, tmp_path, capsys):
+    db, trial_id, _ = stored
+    status, _, err = run_cli(capsys, "export", str(trial_id), str(trial_id), "--format", "npz", "--out",
+                             str(tmp_path / "many"), "--db", str(db))
+    assert status == 0, err
+    assert sorted(p.name for p in (tmp_path / "many").iterdir()) == [f"trial-{trial_id}.npz"]
+
+
+def _snapshot(db_path):
+    db = open_db(db_path)
+    return db["trials"].count, db["steps"].count, db["results"].count
+
+
+@pytest.mark.parametrize("args, code", [
+    (["99999", "--out", "{tmp}/x.mcap"], 1),  # unknown trial
+    (["{id}", "99999", "--format", "csv", "--out", "{tmp}/both"], 1),  # one unknown among several
+    (["{id}", "--out", "{tmp}/x.txt"], 1),  # no format, and the name does not say
+    (["{id}", "--format", "tar", "--out", "{tmp}/x.tar"], 2),  # unknown format
+    (["{id}", "--out", "{file}/under-a-file.mcap"], 1),  # unwritable
+])
+def test_bad_input_is_one_line_and_writes_nothing(stored, tmp_path, capsys, args, code):
+    db, trial_id, _ = stored
+    (tmp_path / "a-file").write_text("x")
+    before = _snapshot(db)
+    argv = [a.format(tmp=tmp_path, id=trial_id, file=tmp_path / "a-file") for a in args]
+    status, out, err = run_cli(capsys, "export", *argv, "--db", str(db))
+    assert status == code
+    assert err.startswith("harness: error: ") and err.count("\n") == 1 and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
+    assert _snapshot(db) == before
