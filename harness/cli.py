@@ -19,6 +19,8 @@ from harness.export.command import export
 from harness.nightly.command import nightly
 from harness.real.commands import connection_options, emulate, hand
 from harness.report.command import report
+from harness.watch import recording
+from harness.watch.command import replay
 
 log = logging.getLogger("harness")
 
@@ -179,9 +181,12 @@ def _parse_value(raw: str):
 @db_option
 @connection_options
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
+# --video (harness.sim.video): one picture a step, drawn in a separate visual-only scene
+@click.option("--video", "video_path", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="Record the trial to FILE.mp4 or FILE.gif (headless; the trial is the same without it).")
 @json_option
 def trial(object_name, object_file, backend, seed, config_path, settings, cycles, delta_theta, delta_alpha, rho,
-          force, mu, estimator, db_path, connection, gui, as_json) -> None:
+          force, mu, estimator, db_path, connection, gui, video_path, as_json) -> None:
     """Run a trial: grasp the object, roll it ccw then cw until a limit, repeat, store it.
 
     Algorithm 1 of the paper with Table III's parameters; the record (every step's angles,
@@ -202,7 +207,8 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
                       rho=rho, force=force, mu=mu, estimator=estimator)
     db = open_db(db_path)
     try:
-        with trial_progress(spec.manipulation.cycles, enabled=not as_json) as on_step:
+        with trial_progress(spec.manipulation.cycles, enabled=not as_json) as on_step, \
+                recording(video_path, model, on_step) as on_step:  # --video
             outcome = run_and_store(db, backend, model, spec, seed, on_step=on_step, gui=gui, **connection)
     except TrialInterrupted as stop:
         click.echo(f"harness: trial {stop.outcome.trial_id} interrupted; stored as aborted in {resolve_path(db_path)}",
@@ -495,6 +501,7 @@ cli.add_command(emulate)
 cli.add_command(report)
 cli.add_command(nightly)
 cli.add_command(export)
+cli.add_command(replay)
 
 
 def main(argv: list[str] | None = None) -> int:

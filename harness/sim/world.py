@@ -20,6 +20,7 @@ import pybullet as pb
 
 from harness import sdh2
 from harness.errors import BackendError
+from harness.sim.camera import frame_gui
 from harness.sim.urdf_model import URDF_PATH
 from harness.spec import SensorSpec, SimSpec
 
@@ -33,6 +34,8 @@ class World:
         self.sim = sim
         self.sensor = sensor
         self.client = _connect(gui)
+        if gui:
+            frame_gui(self.client)  # aim at the grasp, hide the empty panels (harness.sim.camera)
         self.ray_client = pb.connect(pb.DIRECT)
         pb.resetSimulation(physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
