@@ -1,4 +1,4 @@
-"""The report's figures: each PNG is written, valid, 150 dpi and not blank; the Fig. 9 picture and the
+"""The report's figures: each PNG is written, valid, 300 dpi and not blank; the Fig. 9 picture and the
 orientation plot hold the artists they promise; an empty report still draws."""
 
 import numpy as np
@@ -18,7 +18,7 @@ def data():
 
 
 def assert_png(path, fig_size_in):
-    """A PNG whose pixel size is the figure's size at 150 dpi, with something drawn on it."""
+    """A PNG whose pixel size is the figure's size at ``style.DPI``, with something drawn on it."""
     raw = path.read_bytes()
     assert raw[:8] == PNG_SIGNATURE
     with Image.open(path) as image:

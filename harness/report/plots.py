@@ -1,8 +1,8 @@
 """The report's figures, as a researcher would put them in a paper.
 
 Each ``*_figure`` function builds and returns a ``Figure`` (so tests and notebooks can look at
-its artists), and ``plot(figure, value, path)`` saves one as a 150 dpi PNG and returns the
-path. They read only ``harness.report.data`` values. Accuracy, confusion and errors count ok
+its artists), and ``plot(figure, value, path)`` saves one as a 300 dpi PNG with SVG and PDF
+copies beside it (``style.save``) and returns the PNG's path. They read only ``harness.report.data`` values. Accuracy, confusion and errors count ok
 trials only, like ``summary.summarise``, and use its headline method unless a chart compares
 methods; every title says which. An empty input still gives a figure, one that says "no data",
 so a nightly whose trials all failed still has a complete report.
@@ -153,16 +153,15 @@ def shape_figure(shape: ShapeFigure) -> Figure:
         ax = fig.add_subplot()
         if shape.model_contour_mm is not None and len(shape.model_contour_mm):
             closed = _closed(shape.model_contour_mm)
-            ax.plot(closed[:, 0], closed[:, 1], color=style.MODEL, linewidth=3.0, solid_capstyle="round",
-                    label=f"model: {shape.object}", zorder=1)
+            ax.plot(closed[:, 0], closed[:, 1], color=style.MODEL, linewidth=style.MODEL_LINEWIDTH,
+                    solid_capstyle="round", label=f"model: {shape.object}", zorder=style.MODEL_ZORDER)
         if shape.matched_contour_mm is not None and len(shape.matched_contour_mm):
             closed = _closed(shape.matched_contour_mm)
             ax.plot(closed[:, 0], closed[:, 1], color=style.MATCHED, linestyle="--", linewidth=1.2,
-                    label=f"matched: {shape.recognized or 'unknown'}", zorder=2)
-        ax.scatter(shape.f1_mm[:, 0], shape.f1_mm[:, 1], s=9, color=style.F1, linewidths=0,
-                   label=f"reconstructed, f1 ({len(shape.f1_mm)})", zorder=3)
-        ax.scatter(shape.f2_mm[:, 0], shape.f2_mm[:, 1], s=9, color=style.F2, linewidths=0,
-                   label=f"reconstructed, f2 ({len(shape.f2_mm)})", zorder=3)
+                    label=f"matched: {shape.recognized or 'unknown'}", zorder=style.MATCHED_ZORDER)
+        for points, colour, finger in ((shape.f1_mm, style.F1, "f1"), (shape.f2_mm, style.F2, "f2")):
+            ax.scatter(points[:, 0], points[:, 1], s=style.POINT_SIZE, color=colour, edgecolors="white",
+                       linewidths=0.3, label=f"reconstructed, {finger} ({len(points)})", zorder=style.POINTS_ZORDER)
         _extremes(ax, shape)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x (mm)")
@@ -278,11 +277,11 @@ def _extremes(ax, shape: ShapeFigure) -> None:
     for k, point in enumerate(shape.extremes_mm):
         colour = style.F1 if k < 2 else style.F2
         ax.plot(*point, marker="o", markersize=8, markerfacecolor="white", markeredgecolor=colour,
-                markeredgewidth=1.8, linestyle="none", zorder=4)
+                markeredgewidth=1.8, linestyle="none", zorder=style.EXTREMES_ZORDER)
         away = point - centre
         away = away / np.linalg.norm(away) if np.linalg.norm(away) > 1e-9 else np.array([0.0, 1.0])
         ax.annotate(f"P{k + 1}", point, xytext=12 * away, textcoords="offset points", ha="center", va="center",
-                    fontsize=10, fontweight="bold", color=colour, zorder=5)
+                    fontsize=10, fontweight="bold", color=colour, zorder=style.EXTREMES_ZORDER + 1)
 
 
 __all__ = ["accuracy_figure", "alpha_figure", "confusion_figure", "error_by_method_figure", "error_by_object_figure",
