@@ -40,6 +40,8 @@ class CameraSpec:
     height: int = 480
     near_m: float = 0.02
     far_m: float = 2.0
+    #: The GUI's own projection is wider than ``fov_deg``: closer, the hand fills its window alike.
+    gui_distance_m: float = 0.2
 
     def view_matrix(self) -> list[float]:
         return pb.computeViewMatrixFromYawPitchRoll(list(self.target), self.distance_m, self.yaw_deg, self.pitch_deg,
@@ -56,7 +58,7 @@ def frame_gui(client: int, camera: CameraSpec = GRASP_CAMERA) -> None:
     """Aim the GUI's camera at the grasp and hide the panels nothing is drawn in."""
     for flag in HIDDEN_PANELS:
         pb.configureDebugVisualizer(getattr(pb, flag), 0, physicsClientId=client)
-    pb.resetDebugVisualizerCamera(camera.distance_m, camera.yaw_deg, camera.pitch_deg, list(camera.target),
+    pb.resetDebugVisualizerCamera(camera.gui_distance_m, camera.yaw_deg, camera.pitch_deg, list(camera.target),
                                   physicsClientId=client)
 
 

@@ -35,6 +35,7 @@ class Scene:
                  camera: CameraSpec = GRASP_CAMERA):
         self.camera = camera
         self.client = _connect(gui)
+        self.gui = gui
         if gui:
             frame_gui(self.client, camera)
         self.hand = pb.loadURDF(str(URDF_PATH), useFixedBase=True, flags=pb.URDF_USE_IMPLICIT_CYLINDER,
@@ -73,8 +74,12 @@ class Scene:
         for joint, angle in zip(self.axis_joints, np.radians(np.asarray(q_deg, dtype=float))):
             pb.resetJointState(self.hand, joint, float(angle), physicsClientId=self.client)
         pb.resetJointState(self.hand, self.mimic_joint, float(np.radians(q_deg[0])), physicsClientId=self.client)
-        if self.object is None:
-            return
+        if self.object is not None:
+            self._place_object(true_pose)
+        if self.gui:  # the window redraws on a physics step; ask for one frame instead of stepping
+            pb.configureDebugVisualizer(pb.COV_ENABLE_SINGLE_STEP_RENDERING, 1, physicsClientId=self.client)
+
+    def _place_object(self, true_pose) -> None:
         if true_pose is None:
             where, rotation = np.array([0.0, 0.0, -1.0]), np.eye(3)
         else:
