@@ -13,22 +13,16 @@ from mcap.reader import make_reader
 
 from harness.db import open_db
 from harness.pads import PADS
-from harness.store import load_trial
 from conftest import run_cli
+from stored_trial import store_short_trial
 
 
 @pytest.fixture(scope="module")
 def stored(tmp_path_factory):
     """One short sim trial (1 cycle) in a database of its own."""
-    from harness.recognition.models import find_builtin
-    from harness.runner import run_and_store
-    from harness.spec import load_trial_spec
-
     path = tmp_path_factory.mktemp("export") / "trials.sqlite"
-    db = open_db(path)
-    spec = load_trial_spec(None, {"manipulation.cycles": 1})
-    outcome = run_and_store(db, "sim", find_builtin("cylinder"), spec, 3)
-    return path, outcome.trial_id, load_trial(db, outcome.trial_id)
+    trial = store_short_trial(path, "cylinder", 3)
+    return path, trial["id"], trial
 
 
 def _messages(path):
@@ -62,6 +56,23 @@ def test_mcap_has_joint_and_tactile_channels_with_one_message_per_step(stored, t
     joints = next(m for topic, _, _, m in messages if topic == "/joint_states/commanded")
     assert joints["name"][0] == "sdh_knuckle_joint"
     assert np.allclose(joints["position_deg"], trial["steps"][0]["q_cmd"])
+
+
+def test_every_mcap_message_fits_its_channels_json_schema(stored, tmp_path, capsys):
+    from jsonschema import Draft202012Validator
+
+    db, trial_id, _ = stored
+    out = tmp_path / "t.mcap"
+    run_cli(capsys, "export", str(trial_id), "--out", str(out), "--db", str(db))
+    with open(out, "rb") as f:
+        checked = Counter()
+        for schema, channel, message in make_reader(f).iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            validator = Draft202012Validator(json.loads(schema.data))
+            validator.validate(json.loads(message.data))
+            checked[schema.name] += 1
+    assert {"foxglove.RawImage", "foxglove.PointCloud", "foxglove.PoseInFrame", "foxglove.FrameTransform",
+            "harness.JointState", "harness.PadFrame", "harness.Contacts", "harness.Step"} <= set(checked)
 
 
 def test_mcap_pad_images_show_the_values_of_the_same_frame(stored, tmp_path, capsys):

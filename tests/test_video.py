@@ -12,8 +12,8 @@ from harness.db import open_db
 from harness.sim.camera import GRASP_CAMERA
 from harness.sim.replay import ReplaySpec, replay, true_pose
 from harness.sim.scene import Scene
-from harness.store import load_trial
 from conftest import run_cli
+from stored_trial import store_short_trial
 
 SMALL = replace(GRASP_CAMERA, width=160, height=128)
 
@@ -58,15 +58,8 @@ def test_a_bad_video_path_is_one_line_and_no_trial_runs(capsys, tmp_path, name):
 
 @pytest.fixture(scope="module")
 def stored(tmp_path_factory):
-    from harness.recognition.models import find_builtin
-    from harness.runner import run_and_store
-    from harness.spec import load_trial_spec
-
     path = tmp_path_factory.mktemp("replay") / "trials.sqlite"
-    db = open_db(path)
-    spec = load_trial_spec(None, {"manipulation.cycles": 1})
-    outcome = run_and_store(db, "sim", find_builtin("ellipse"), spec, 1)
-    return path, load_trial(db, outcome.trial_id)
+    return path, store_short_trial(path, "ellipse", 1)
 
 
 def test_replay_renders_every_nth_step_headless(stored, tmp_path):

@@ -104,10 +104,11 @@ def _step(channels: _Channels, step: dict[str, Any], alpha0: float | None) -> No
     surface = np.array([step["s1"], step["s2"]])
     channels.write("/contacts/points", schemas.POINT_CLOUD,
                    _cloud(t, frames.GRASP, surface, {"force_n": np.array([step["f1"], step["f2"]])}, planar=False), t)
-    estimate = frames.planar_pose(step["est_origin"], step["alpha"])
-    channels.write("/object/estimated_pose", schemas.POSE_IN_FRAME,
-                   {"timestamp": _stamp(t), "frame_id": frames.GRASP, "pose": estimate}, t)
-    _transform(channels, t, frames.GRASP, frames.OBJECT_ESTIMATE, estimate)
+    if step["est_origin"] is not None:  # trials stored before the estimator's origin was kept have none
+        estimate = frames.planar_pose(step["est_origin"], step["alpha"])
+        channels.write("/object/estimated_pose", schemas.POSE_IN_FRAME,
+                       {"timestamp": _stamp(t), "frame_id": frames.GRASP, "pose": estimate}, t)
+        _transform(channels, t, frames.GRASP, frames.OBJECT_ESTIMATE, estimate)
     true_alpha = None
     if alpha0 is not None:
         truth = frames.planar_pose((step["true_x"], step["true_z"]), step["true_theta"])

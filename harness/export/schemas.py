@@ -23,7 +23,8 @@ TIME: SchemaDict = {"type": "object", "title": "time", "properties": {
 
 
 def _xyz(title: str, keys: str) -> SchemaDict:
-    return {"title": title, "type": "object", "properties": {k: {"type": "number"} for k in keys}, "required": list(keys)}
+    return {"title": title, "type": "object", "properties": {k: {"type": "number"} for k in keys},
+            "required": list(keys)}
 
 
 VECTOR3 = _xyz("foxglove.Vector3", "xyz")

@@ -20,8 +20,8 @@ from harness.cli_util import db_option, emit, json_option, table
 @json_option
 def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
     """Write a recognition-accuracy report of stored trials: report.md, index.html, summary.json
-    and the PNG figures (accuracy, confusion matrix, reconstruction error, Fig. 9 pictures and
-    orientation tracks).
+    and the figures (accuracy, confusion matrix, reconstruction error, Fig. 9 pictures and
+    orientation tracks), each a 300 dpi PNG with SVG and PDF copies beside it.
 
     \b
     Example:

@@ -1,4 +1,4 @@
-"""``write_report``: one folder with summary.json, the PNG figures, report.md and index.html.
+"""``write_report``: one folder with summary.json, the figures (PNG, SVG, PDF), report.md and index.html.
 
 Researchers look at pictures before tables, so the page opens with the headline numbers and
 the charts, then the Fig. 9 pictures and the orientation tracks, and ends with every trial in

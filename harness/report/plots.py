@@ -2,10 +2,11 @@
 
 Each ``*_figure`` function builds and returns a ``Figure`` (so tests and notebooks can look at
 its artists), and ``plot(figure, value, path)`` saves one as a 300 dpi PNG with SVG and PDF
-copies beside it (``style.save``) and returns the PNG's path. They read only ``harness.report.data`` values. Accuracy, confusion and errors count ok
-trials only, like ``summary.summarise``, and use its headline method unless a chart compares
-methods; every title says which. An empty input still gives a figure, one that says "no data",
-so a nightly whose trials all failed still has a complete report.
+copies beside it (``style.save``) and returns the PNG's path. They read only
+``harness.report.data`` values. Accuracy, confusion and errors count ok trials only, like
+``summary.summarise``, and use its headline method unless a chart compares methods; every
+title says which. An empty input still gives a figure, one that says "no data", so a nightly
+whose trials all failed still has a complete report.
 """
 
 from __future__ import annotations
