@@ -155,3 +155,19 @@ def test_bad_input_is_one_line_and_writes_nothing(stored, tmp_path, capsys, args
     assert err.startswith("harness: error: ") and err.count("\n") == 1 and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
     assert _snapshot(db) == before
+
+
+def test_a_trial_without_steps_still_exports_in_every_format(stored, tmp_path):
+    """A trial whose grasp failed has a record and no steps: its files say so, they do not fail."""
+    from dataclasses import replace
+
+    from harness.export import writer
+    from harness.export.trial_data import load_export
+
+    db, trial_id, _ = stored
+    empty = replace(load_export(open_db(db), trial_id), steps=[], reconstruction=None)
+    for fmt in ("mcap", "npz", "csv"):
+        writer(fmt)(empty, tmp_path / f"empty.{fmt}")
+    assert np.load(tmp_path / "empty.npz")["frames_counts"].shape == (0, 486)
+    assert _messages(tmp_path / "empty.mcap") == []
+    assert (tmp_path / "empty.csv").read_text().count("\n") == 1  # the header alone

@@ -97,7 +97,8 @@ def column_arrays(steps: list[dict[str, Any]]) -> dict[str, np.ndarray]:
 
 def frame_arrays(steps: list[dict[str, Any]]) -> dict[str, np.ndarray]:
     """The frames as (N, 486) and per pad as (N, rows, cols), uint16 counts."""
-    flat = np.array([s["frame"] for s in steps], dtype=np.uint16).reshape(len(steps), -1)
+    texels = sum(pad.rows * pad.cols for pad in PADS)
+    flat = np.array([s["frame"] for s in steps], dtype=np.uint16).reshape(len(steps), texels)
     out = {FRAMES_KEY: flat}
     start = 0
     for pad in PADS:

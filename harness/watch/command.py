@@ -44,14 +44,15 @@ def replay(trial_id, video_path, gui, speed, every, fps, stay_open, db_path, as_
     trial = load_trial(open_db(db_path), trial_id)
     if gui is None:
         gui = video_path is None and bool(os.environ.get("DISPLAY"))
-    if not gui and video_path is None:
-        folder = reports_dir() / "replays"
-        folder.mkdir(parents=True, exist_ok=True)
-        video_path = folder / f"trial-{trial_id}.mp4"
+    default_video = not gui and video_path is None
+    if default_video:
+        video_path = reports_dir() / "replays" / f"trial-{trial_id}.mp4"
 
     from harness.sim.replay import ReplaySpec, replay as play
 
-    spec = ReplaySpec(Path(video_path) if video_path else None, gui, speed, every, fps, stay_open)
+    spec = ReplaySpec(Path(video_path) if video_path else None, gui, speed, every, fps, stay_open).validate()
+    if default_video:
+        spec.video.parent.mkdir(parents=True, exist_ok=True)
     frames = play(trial, spec)
     result = {"trial_id": trial_id, "frames": frames, "video": None if video_path is None else str(video_path),
               "gui": gui, "object_shown": trial["steps"][0].get("true_theta") is not None}
