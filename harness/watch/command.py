@@ -14,7 +14,7 @@ from harness.cli_util import db_option, emit, json_option
 
 
 @click.command()
-@click.argument("trial_id", type=int)
+@click.argument("trial_id", type=int, metavar="ID")
 @click.option("--video", "video_path", type=click.Path(dir_okay=False), default=None, metavar="FILE",
               help="Write the replay to FILE.mp4 or FILE.gif (no display needed).")
 @click.option("--gui/--no-gui", default=None,
@@ -29,8 +29,9 @@ def replay(trial_id, video_path, gui, speed, every, fps, stay_open, db_path, as_
     """Replay a stored trial from its joint angles and the simulator's true object pose.
 
     Nothing is simulated again: the hand and the object are put where the record says, one
-    step after another, paced by the trial's own clock. Without a display give --video; the
-    default with no display and no --video is reports/replays/trial-<ID>.mp4.
+    step after another, paced by the trial's own clock. With a display it plays in the
+    PyBullet window; without one, or with --video, it writes a video (by default
+    reports/replays/trial-<ID>.mp4).
 
     \b
     Example:
