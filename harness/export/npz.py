@@ -31,12 +31,12 @@ def write_npz(data: TrialExport, path: Path) -> None:
 
 def _metadata(data: TrialExport, arrays: dict[str, Any]) -> dict[str, Any]:
     described = units()
-    described["object_contour_mm"] = {"unit": "mm", "meaning": "the object's contour, model frame, closed"}
+    described["object_contour_mm"] = {"unit": "mm", "meaning": "the contour the trial used, model frame"}
     for finger in ("f1", "f2"):
         described[f"reconstruction_{finger}_m"] = {
             "unit": "m", "meaning": f"{finger}'s reconstructed boundary points, object frame of the first step "
                                     "(origin at f1's first contact, the grasp frame's axes)"}
-    return {"format": "harness trial export 1", "trial": data.trial_row, "units": {k: described[k] for k in arrays
-                                                                                       if k in described},
+    return {"format": "harness trial export 1", "trial": data.trial_row,
+            "units": {key: described[key] for key in arrays if key in described},
             "reconstruction_method": None if data.reconstruction is None else data.reconstruction.method,
             **data.names()}
