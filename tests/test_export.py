@@ -171,3 +171,32 @@ def test_a_trial_without_steps_still_exports_in_every_format(stored, tmp_path):
     assert np.load(tmp_path / "empty.npz")["frames_counts"].shape == (0, 486)
     assert _messages(tmp_path / "empty.mcap") == []
     assert (tmp_path / "empty.csv").read_text().count("\n") == 1  # the header alone
+
+
+def test_mcap_frames_put_the_object_where_the_simulator_had_it(stored, tmp_path, capsys):
+    """palm -> grasp -> object_true, composed from /tf, is the simulator's own palm-frame pose of
+    the object (harness.sim.objects.PlanarPose.to_world) at that step."""
+    from scipy.spatial.transform import Rotation
+
+    from harness.sim.objects import PlanarPose
+
+    db, trial_id, trial = stored
+    out = tmp_path / "t.mcap"
+    run_cli(capsys, "export", str(trial_id), "--out", str(out), "--db", str(db))
+    tf = [m for topic, _, _, m in _messages(out) if topic == "/tf"]
+
+    def matrix(message):
+        r, t = message["rotation"], message["translation"]
+        out = np.eye(4)
+        out[:3, :3] = Rotation.from_quat([r["x"], r["y"], r["z"], r["w"]]).as_matrix()
+        out[:3, 3] = [t["x"], t["y"], t["z"]]
+        return out
+
+    palm_grasp = matrix(next(m for m in tf if m["child_frame_id"] == "grasp"))
+    truths = [m for m in tf if m["child_frame_id"] == "object_true"]
+    k = len(truths) // 2
+    step = trial["steps"][k]
+    position, rotation = PlanarPose(step["true_x"], step["true_z"], step["true_theta"]).to_world()
+    composed = palm_grasp @ matrix(truths[k])
+    np.testing.assert_allclose(composed[:3, 3], position, atol=1e-9)
+    np.testing.assert_allclose(composed[:3, :3], rotation, atol=1e-9)
