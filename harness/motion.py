@@ -49,8 +49,13 @@ class MoveProfile:
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Setpoint angles and velocities (deg, deg/s) at time ``t`` after the move's start."""
+        position, velocity = self.sampled(np.array([float(t)]))
+        return position[0], velocity[0]
+
+    def sampled(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Setpoints at many times at once, (n, axes) each: the simulator's substeps of a move."""
         sign = np.sign(self.target - self.start)
-        t = np.minimum(max(float(t), 0.0), self.axis_s)
+        t = np.minimum(np.maximum(np.asarray(times, dtype=float)[:, None], 0.0), self.axis_s)
         v, a, ramp, total = self.velocity, self.acceleration, self.ramp_s, self.axis_s
         braking = np.maximum(t - (total - ramp), 0.0)
         accelerating = np.minimum(t, ramp)

@@ -45,8 +45,9 @@ class SensorSpec:
     #: Pad stiffness (N per m of indentation): estimates the indentation from the measured force,
     #: and sets the simulator's contact stiffness. A soft skin (1.9 mm at 3 N): one closing step
     #: (0.38 mm) then adds ~0.6 N, and rho = 1 mm changes the grip by ~0.8 N. The simulated distal
-    #: pad measures 1,550-1,590 N/m over its whole length against curved shapes (force over the
-    #: engine's indentation, ``python -m harness.sim.sensing --calibrate``), so one number serves.
+    #: pad measures 1,530-1,590 N/m (force over the engine's indentation, ``python -m
+    #: harness.sim.sensing --calibrate``) along most of its length against curved shapes, so one
+    #: number serves; 2,100-3,100 in three 2 mm bins where Bullet holds extra contact points.
     stiffness_n_per_m: float = 1600.0
     frame_rate_hz: float = 30.0
     #: The along-pad calibration of the distal pads: the contact estimate's bias (mm, estimate
@@ -54,9 +55,9 @@ class SensorSpec:
     #: fit (``harness.tactile.contact_row``). Built with ``python -m harness.sim.sensing
     #: --calibrate`` on shapes that are not the ones ``harness bench --only sensing`` judges.
     distal_u_bias: tuple[tuple[float, float], ...] = (
-        (-27.0, -0.18), (-17.0, -0.586), (-15.0, -0.249), (-13.0, -0.057), (-11.0, -0.012), (-9.0, 0.03),
-        (-7.0, -0.055), (-5.0, -0.347), (-3.0, -0.225), (-1.0, -0.377), (1.0, -0.115), (3.0, 0.002), (5.0, 0.009),
-        (7.0, 0.018), (9.0, 0.005), (11.0, 0.021))
+        (-27.0, -0.18), (-17.0, -0.571), (-15.0, -0.049), (-13.0, -0.044), (-11.0, -0.094), (-9.0, 0.046),
+        (-7.0, -0.028), (-5.0, -0.378), (-3.0, -0.219), (-1.0, -0.281), (1.0, -0.114), (3.0, 0.001), (5.0, 0.002),
+        (7.0, 0.022), (9.0, 0.005), (11.0, 0.017))
 
     def corrected_u(self, part: str, u_m: float) -> float:
         """The arc coordinate (m) with the pad's calibrated along-pad bias removed."""
@@ -88,10 +89,10 @@ class SimSpec:
     #: more until the joints are still): the servo closing its last error.
     settle_substeps: int = 0
     contact_damping: float = 20.0
-    #: Bullet's soft contact is a spring per contact point. A prism lying across the fingertip
-    #: touches all of its collision spheres (``urdf_model.TIP_SPHERES_Y``), one point each, so
+    #: Bullet's soft contact is a spring per contact point. A prism lying across the distal pad
+    #: touches each of its collision capsules (``urdf_model.TIP_SPHERES_Y``) at one point, so
     #: each point gets the pad stiffness divided by their number.
-    points_per_contact: int = 5
+    points_per_contact: int = 3
     friction: float = 1.0
     object_mass_kg: float = 0.2
     position_gain: float = 0.1

@@ -61,7 +61,8 @@ def test_the_box_centroid_is_under_the_box_and_its_normal_is_the_pad_normal(sim_
     assert reading.centroid_link[2] == pytest.approx(centre_z, abs=0.0005)
     assert reading.centroid_link[1] == pytest.approx(0.0, abs=0.0005)
     # in the hand (palm) frame the pad of finger 0 faces finger 2: +y of the palm at axis 0 = 90 deg
-    assert reading.normal_hand == pytest.approx([0.0, 1.0, 0.0], abs=1e-6)
+    # (the box presses the finger for the frame period, bending it by microradians)
+    assert reading.normal_hand == pytest.approx([0.0, 1.0, 0.0], abs=1e-4)
 
 
 def test_values_are_12_bit_and_sum_to_the_force_over_the_calibration(sim_hand):

@@ -7,7 +7,7 @@ import pytest
 import yourdfpy
 
 from harness import kinematics, sdh2
-from harness.sim.urdf_model import SIM_URDF_PATH, URDF_PATH, render_urdf
+from harness.sim.urdf_model import SIM_URDF_PATH, TIP_SPHERES_Y, URDF_PATH, render_urdf
 
 FACT_LIMITS_DEG = {  # shared/sdh2-facts.md, axes table
     "sdh_knuckle_joint": (0, 90), "sdh_finger_22_joint": (-90, 90), "sdh_finger_23_joint": (-90, 90),
@@ -29,7 +29,7 @@ def test_committed_urdf_is_what_the_generator_writes():
 def test_the_pybullet_variant_differs_only_in_the_distal_collision_columns():
     plain, sim = render_urdf().splitlines(), render_urdf(capsules=True).splitlines()
     assert [line for line in plain if "capsule" in line] == []
-    assert sum("<capsule" in line for line in sim) == 3 * 5  # five columns on each distal link
+    assert sum("<capsule" in line for line in sim) == 3 * len(TIP_SPHERES_Y)  # the columns of each distal link
     assert [line for line in plain if "<visual" in line or "<inertia" in line] == \
         [line for line in sim if "<visual" in line or "<inertia" in line]
 

@@ -39,14 +39,10 @@
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 -0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
   </link>
   <joint name="sdh_finger_13_joint" type="revolute">
@@ -95,14 +91,10 @@
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 -0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
   </link>
   <joint name="sdh_finger_23_joint" type="revolute">
@@ -147,14 +139,10 @@
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 -0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.0565" rpy="0 0 0"/><geometry><sphere radius="0.012"/></geometry></collision>
   </link>
   <joint name="sdh_thumb_3_joint" type="revolute">

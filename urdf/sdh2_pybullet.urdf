@@ -39,9 +39,7 @@
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
   </link>
   <joint name="sdh_finger_13_joint" type="revolute">
@@ -90,9 +88,7 @@
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
   </link>
   <joint name="sdh_finger_23_joint" type="revolute">
@@ -137,9 +133,7 @@
     <visual><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><box size="0.024 0.03 0.0565"/></geometry><material name="dark"/></visual>
     <visual><origin xyz="0 0 0.0565" rpy="1.57079633 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 -0.01 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 -0.005 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
-    <collision><origin xyz="0 0.005 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
     <collision><origin xyz="0 0.01 0.02825" rpy="0 0 0"/><geometry><capsule radius="0.012" length="0.0565"/></geometry></collision>
   </link>
   <joint name="sdh_thumb_3_joint" type="revolute">

@@ -24,6 +24,7 @@ import numpy as np
 
 from harness import sdh2
 from harness.errors import HarnessError, ProtocolError
+from harness.motion import move_time_s
 from harness.real.ascii import format_values, parse_command, parse_number
 from harness.real.faults import Fault, FaultPlan
 
@@ -51,12 +52,13 @@ class EmulatedLimits:
 
 
 def move_duration(start, target, velocity, acceleration) -> float:
-    """Seconds for the slowest axis on a trapezoidal (triangular when short) velocity profile."""
+    """Seconds for the slowest axis on the controller's profile (``harness.motion``); an axis
+    asked to move at no velocity or acceleration never arrives."""
     d = np.abs(np.asarray(target, float) - np.asarray(start, float))
     v, a = np.asarray(velocity, float), np.asarray(acceleration, float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
-    return float(np.max(np.where(d > 0, t, 0.0)))
+    if np.any((d > 0) & ((v <= 0) | (a <= 0))):
+        return float("inf")
+    return move_time_s(start, target, np.where(v > 0, v, 1.0), np.where(a > 0, a, 1.0))
 
 
 class _Refused(Exception):

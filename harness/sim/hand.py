@@ -114,8 +114,11 @@ class SimHand(Hand):
             raise HandError("the simulated hand is powered off")
         profile = MoveProfile.plan(self._setpoint, targets_deg, velocity_deg_s)
         dt = self.spec.sim.timestep_s
-        for k in range(1, math.ceil(profile.duration_s / dt - 1e-9) + 1):
-            self.world.command(*profile.at(k * dt))
+        moving = np.flatnonzero(profile.axis_s > 0)
+        n = math.ceil(profile.duration_s / dt - 1e-9)
+        positions, velocities = profile.sampled(dt * np.arange(1, n + 1))
+        for q, qd in zip(positions, velocities):
+            self.world.command(q, qd, axes=moving)
             self._step(1)
         self.world.command(targets_deg)
         self._setpoint = np.array(targets_deg, dtype=float)

@@ -21,8 +21,8 @@ URDF_PATH = Path(__file__).resolve().parents[2] / "urdf" / "sdh2.urdf"
 #: The variant PyBullet loads: the same model, the distal pad's columns as capsules
 #: (``_distal_collision``), a shape plain URDF parsers such as yourdfpy do not know.
 SIM_URDF_PATH = URDF_PATH.with_name("sdh2_pybullet.urdf")
-#: Across-finger positions (m) of the spheres the rounded fingertip collides with.
-TIP_SPHERES_Y = (-0.010, -0.005, 0.0, 0.005, 0.010)
+#: Across-finger positions (m) of the distal pad's collision columns.
+TIP_SPHERES_Y = (-0.010, 0.0, 0.010)
 
 
 @dataclass(frozen=True)
@@ -128,7 +128,7 @@ def _joint(name, kind, parent, child, xyz, rpy=(0, 0, 0), axis=None, limit=None,
 
 
 def _distal_collision(capsules: bool = False) -> list[Solid]:
-    """The distal pad as five columns across the finger: each a cylinder along the link (the
+    """The distal pad as three columns across the finger: each a cylinder along the link (the
     flat part) ending in a sphere on the tip axis (the rounded tip).
 
     In the finger plane the outline is the pad's exactly: the flat face at the half thickness,
@@ -136,7 +136,9 @@ def _distal_collision(capsules: bool = False) -> list[Solid]:
     contact, for which Bullet's manifold holds anywhere from 1 to 4 points, each a spring of the
     contact stiffness, so the pad's stiffness would jump as points come and go. Across the
     finger the columns are curved, so a prism meets each column at one point. So a prism across
-    the pad meets five springs. Between columns the surface dips 0.26 mm.
+    the pad meets three springs. Five columns (2.5 mm apart) cost twice the physics time of three
+    and located contacts no better (``harness bench --only sensing``: 0.175 against 0.182 mm
+    median); a prism lies on the columns' crests, 10 mm apart, whatever the dip between them.
 
     With ``capsules`` (what PyBullet loads) each column is one capsule of the same outline. A
     cylinder and its sphere are two shapes to Bullet: an object near the end of the flat part

@@ -81,16 +81,19 @@ class World:
         self.command(q_deg)
 
     # -- running ------------------------------------------------------------------------------
-    def command(self, q_deg: np.ndarray, qd_deg_s: np.ndarray | None = None) -> None:
-        """Position (and velocity) setpoints for the seven axes; the servos run during ``step``.
-        The velocity is the profile's, fed forward so the joint follows the setpoint without lag."""
+    def command(self, q_deg: np.ndarray, qd_deg_s: np.ndarray | None = None, axes=None) -> None:
+        """Position (and velocity) setpoints for the seven axes, or for ``axes`` only (the others
+        keep theirs); the servos run during ``step``. The velocity is the profile's, fed forward
+        so the joint follows the setpoint without lag."""
         if not self.powered:
             return
+        axes = np.arange(sdh2.N_AXES) if axes is None else np.asarray(axes, dtype=int)
         velocities = np.zeros(sdh2.N_AXES) if qd_deg_s is None else np.radians(qd_deg_s)
         pb.setJointMotorControlArray(
-            self.hand, self.axis_joints, pb.POSITION_CONTROL, targetPositions=np.radians(q_deg).tolist(),
-            targetVelocities=velocities.tolist(), forces=self.torques.tolist(),
-            positionGains=[self.sim.position_gain] * sdh2.N_AXES, physicsClientId=self.client,
+            self.hand, [self.axis_joints[i] for i in axes], pb.POSITION_CONTROL,
+            targetPositions=np.radians(np.asarray(q_deg)[axes]).tolist(), targetVelocities=velocities[axes].tolist(),
+            forces=self.torques[axes].tolist(), positionGains=[self.sim.position_gain] * len(axes),
+            physicsClientId=self.client,
         )
 
     def power(self, on: bool) -> None:
