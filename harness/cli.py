@@ -354,7 +354,7 @@ def bench(only: tuple[str, ...], as_json: bool) -> None:
               help="An STL/OBJ/PLY mesh in mm, prism axis along z; its section is the contour.")
 @click.option("--section-z", type=float, default=None, metavar="MM", help="Where to section the mesh (default mid-height).")
 @click.option("--from-trial", "trial_id", type=int, default=None, metavar="ID", help="What a stored trial reconstructed.")
-@click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction for --from-trial.")
+@click.option("--method", type=click.Choice(["paper", "paper-eq8", "pose", "smooth"]), default=None, help="Reconstruction for --from-trial.")
 @click.option("--height", "height_mm", type=float, default=None, metavar="MM", help="Prism height (default 100 mm).")
 @db_option
 @json_option
@@ -461,7 +461,7 @@ def forget(name, db_path) -> None:
 
 @cli.command()
 @click.argument("trial_id", type=int)
-@click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction method.")
+@click.option("--method", type=click.Choice(["paper", "paper-eq8", "pose", "smooth"]), default=None, help="Reconstruction method.")
 @db_option
 @json_option
 def recognize(trial_id, method, db_path, as_json) -> None:

@@ -42,7 +42,7 @@ def recognize_steps(db: sqlite_utils.Database, steps, spec: MatchSpec, method: s
         "score": None if best is None else round(best.score, 4),
         "r2": None if best is None else round(best.r2, 4),
         "candidates": [{"name": c.name, "score": round(c.score, 4), "r2": round(c.r2, 4)} for c in found.candidates],
-        "reconstruction_rms_mm": rms,
+        "reconstruction_rms_mm": rms, "fallback_fraction": recon.fallback_fraction,
         "models_tested": found.models_tested,
         "signature": sig,
         "match": found,
@@ -64,7 +64,8 @@ def store_result(db: sqlite_utils.Database, trial_id: int, result: dict[str, Any
 
 def public(result: dict[str, Any]) -> dict[str, Any]:
     """The JSON-ready part of a result (what ``--json`` prints)."""
-    return {k: result[k] for k in ("recognized", "score", "r2", "candidates", "reconstruction_rms_mm", "method")}
+    return {k: result[k] for k in ("recognized", "score", "r2", "candidates", "reconstruction_rms_mm", "fallback_fraction",
+                                   "method")}
 
 
 def recognize_stored(db: sqlite_utils.Database, trial_id: int, spec: MatchSpec, method: str | None = None) -> dict:

@@ -216,8 +216,10 @@ class MatchSpec:
                   "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError("match.r2_min must be within 0..1")
-        if self.method not in ("paper", "pose"):
-            raise ConfigError("match.method must be 'paper' or 'pose'")
+        from harness.recognition.reconstruct import METHODS  # the one list of reconstruction methods
+
+        if self.method not in METHODS:
+            raise ConfigError(f"match.method must be one of {', '.join(METHODS)}")
 
 
 @dataclass(frozen=True)

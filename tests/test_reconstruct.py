@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from harness.recognition.reconstruct import TrialSteps, paper_step, reconstruct, distance_to_polygon
+from harness.recognition.paper import paper_step
+from harness.recognition.reconstruct import TrialSteps, reconstruct, distance_to_polygon
 
 
 def _system(unknowns, c1, c2, l1, l2, d, slope):
@@ -31,7 +32,9 @@ def test_the_closed_form_satisfies_equations_9_to_12(case):
     d = d0 + rng.uniform(-0.0005, 0.0005)
     p2 = p1 + d * np.array([np.cos(slope), np.sin(slope)])
     l1, l2 = np.linalg.norm(p1 - c1), np.linalg.norm(p2 - c2)
-    q1, q2 = paper_step(c1, c2, l1, l2, d, slope, heading2=p2)
+    out = paper_step(c1, c2, l1, l2, d, slope, heading2=p2)
+    q1, q2 = out.p1, out.p2
+    assert out.case == "solved"
     assert np.abs(_system([*q1, *q2], c1, c2, l1, l2, d, slope)).max() < 1e-9
     assert q1 == pytest.approx(p1, abs=1e-8) and q2 == pytest.approx(p2, abs=1e-8)
     numeric = fsolve(_system, [*p1, *p2] + rng.normal(0, 1e-4, 4), args=(c1, c2, l1, l2, d, slope), xtol=1e-12)
@@ -41,10 +44,8 @@ def test_the_closed_form_satisfies_equations_9_to_12(case):
 def test_the_root_is_chosen_by_continuity():
     c1, c2 = np.array([0.0, 0.0]), np.array([0.07, 0.0])
     forward = np.array([0.0701, 0.001])
-    q1, q2 = paper_step(c1, c2, 0.001, 0.001, 0.07, 0.0, heading2=forward)
-    assert q2[1] > 0
-    q1, q2 = paper_step(c1, c2, 0.001, 0.001, 0.07, 0.0, heading2=np.array([0.0701, -0.001]))
-    assert q2[1] < 0
+    assert paper_step(c1, c2, 0.001, 0.001, 0.07, 0.0, heading2=forward).p2[1] > 0
+    assert paper_step(c1, c2, 0.001, 0.001, 0.07, 0.0, heading2=np.array([0.0701, -0.001])).p2[1] < 0
 
 
 def _rolling_circle_steps(n=60, radius=0.04, turn=np.radians(0.5)):

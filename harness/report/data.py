@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 STATUSES = ("ok", "dropped", "aborted", "error")
-METHODS = ("pose", "paper")
+METHODS = ("pose", "paper", "paper-eq8", "smooth")
 #: The reconstruction method whose numbers are the headline ones (``harness.recognition.reconstruct``'s default).
 #: The reconstruction the harness uses by default (``MatchSpec.method``): the better one measured.
 DEFAULT_METHOD = "paper"

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from harness.report import style
-from harness.report.data import AlphaTrack, ReportData, ShapeFigure
+from harness.report.data import METHODS, AlphaTrack, ReportData, ShapeFigure
 from harness.report.summary import confusion, primary_method, summarise
 
 ERROR_LABEL = "Reconstruction error, RMS (mm)"
@@ -121,13 +121,13 @@ def error_by_object_figure(data: ReportData) -> Figure:
 
 
 def error_by_method_figure(data: ReportData) -> Figure:
-    """Per object, the two reconstruction methods' errors side by side (paper vs pose)."""
+    """Per object, every reconstruction method's errors side by side (``METHODS``' order)."""
     names = data.objects
-    methods = [m for m in ("paper", "pose") if any(r.method == m for r in data.trials)]
+    methods = [m for m in METHODS if any(r.method == m for r in data.trials)]
     with style.styled():
         fig = style.new_figure(max(5.0, 1.5 * len(names) + 2.2), 4.0)
         ax = fig.add_subplot()
-        _title(fig, ax, "Reconstruction error by method", "paper (eqs. 9-16) and pose reconstruction, ok trials")
+        _title(fig, ax, "Reconstruction error by method", f"{', '.join(methods) or 'no'} reconstruction, ok trials")
         if not any(_errors(data, name, m) for name in names for m in methods):
             style.no_data(ax, "no reconstruction error measured")
         rng = np.random.default_rng(0)

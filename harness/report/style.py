@@ -22,7 +22,7 @@ from matplotlib.figure import Figure
 DPI = 150
 #: Okabe-Ito, without its yellow (too pale on white) and black (kept for medians and labels).
 OBJECT_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#8C6D31", "#7F7F7F")
-METHOD_COLOURS = {"pose": "#0072B2", "paper": "#E69F00"}
+METHOD_COLOURS = {"pose": "#0072B2", "paper": "#E69F00", "paper-eq8": "#CC79A7", "smooth": "#009E73"}
 MODEL = "#8EC3EA"  # the true model contour: a light blue line
 MATCHED = "#333333"  # the recognised model where the matcher placed it: dark grey, dashed
 F1 = "#D62728"  # finger f1's reconstructed points: red (paper Figs. 6 and 9)
