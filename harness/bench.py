@@ -154,8 +154,15 @@ def bench_nightly(seeds: int = 2) -> dict[str, float]:
     return out
 
 
+def bench_methods() -> dict:
+    """The four reconstruction methods on the same trials (``harness.method_bench``)."""
+    from harness.method_bench import bench_methods as run_methods
+
+    return run_methods()
+
+
 BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match,
-                                          "nightly": bench_nightly}
+                                          "nightly": bench_nightly, "methods": bench_methods}
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:

@@ -83,9 +83,14 @@ class PoseTracker:
         return cls(first.point.copy(), 0.0)
 
     def advance(self, a1: ContactSample, a2: ContactSample, b1: ContactSample, b2: ContactSample) -> float:
+        """One step. The origin's lever arm is taken at mid-step, X + delta-X / 2, as the midpoint
+        rule wants: with the old X instead, each step errs by delta-theta J delta-X / 2, and since
+        delta-X ~ delta-theta r (the origin, P1_0, sits ~r from the centre of rotation) the error is
+        delta-theta^2 r / 2 with one sign whichever the direction: 6 um a 1-deg step on a 37 mm
+        ellipse, 1.4 mm of drift over a trial. Solved exactly: (I - delta-theta/2 J) delta-X = rhs."""
         delta_theta = rotation_step(a1, a2, b1, b2)
-        mid_origin = self.origin  # first order in delta-theta is enough for the origin's lever arm
-        self.origin = self.origin + translation_step(a1, a2, b1, b2, mid_origin, delta_theta)
+        rhs = translation_step(a1, a2, b1, b2, self.origin, delta_theta)
+        self.origin = self.origin + np.linalg.solve(np.eye(2) - 0.5 * delta_theta * J, rhs)
         self.theta += delta_theta
         return delta_theta
 

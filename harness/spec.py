@@ -209,7 +209,7 @@ class MatchSpec:
     shortlist_margin_mm: float = 2.0
     flat_spread_mm: float = 0.3
     fit_sigma_mm: float = 1.0
-    method: str = "paper"
+    method: str = "smooth"
 
     def validate(self) -> None:
         _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",

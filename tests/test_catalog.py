@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+import sqlite_utils
 
 from conftest import run_cli
 from harness.recognition.contour_file import write_contour_csv
@@ -105,13 +106,19 @@ def test_a_trial_recognises_and_reports_it(capsys, tmp_path):
     status, out, err = run_cli(capsys, "trial", "--object", "ellipse", "--seed", "3", "--db", db, "--json")
     assert status == 0, err
     report = json.loads(out)
-    assert report["recognized"] == "ellipse" and report["method"] == "paper"
+    assert report["recognized"] == "ellipse" and report["method"] == "smooth"
     assert report["candidates"][0]["name"] == "ellipse" and 0 < report["candidates"][0]["r2"] <= 1
     assert report["reconstruction_rms_mm"] < 1.0
-    # re-recognised later with the other method, stored again
-    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--method", "pose", "--db", db, "--json")
-    again = json.loads(out)
-    assert status == 0 and again["method"] == "pose" and again["reconstruction_rms_mm"] is not None
+    # re-recognised later by each of the four methods, stored again; the eqs. 9-16 ones say how
+    # often they fell back, the others have no fallback
+    for method in ("paper", "paper-eq8", "pose", "smooth"):
+        status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--method", method, "--db", db, "--json")
+        again = json.loads(out)
+        assert status == 0 and again["method"] == method and np.isfinite(again["reconstruction_rms_mm"])
+        fallback = again["fallback_fraction"]
+        assert (0.0 <= fallback <= 1.0) if method.startswith("paper") else fallback is None
+    stored = {r["method"] for r in sqlite_utils.Database(db)["results"].rows_where("trial_id = ?", [report["trial_id"]])}
+    assert stored == {"paper", "paper-eq8", "pose", "smooth"}
     # and a model enrolled from what the fingers felt is recognised on the same trial
     assert run_cli(capsys, "enroll", "felt", "--from-trial", str(report["trial_id"]), "--db", db)[0] == 0
     assert run_cli(capsys, "forget", "ellipse", "--db", db)[0] == 0

@@ -58,7 +58,7 @@ def _rolling_circle_steps(n=60, radius=0.04, turn=np.radians(0.5)):
         arc = radius * theta
         steps.append({"s1": s1, "s2": s2, "n1": np.array([1.0, 0.0]), "n2": np.array([-1.0, 0.0]),
                       "u1": -arc, "u2": arc, "l1": -radius * turn if k else 0.0, "l2": radius * turn if k else 0.0,
-                      "alpha": theta, "est_origin": s1 + (centre - s1) - _rot(theta) @ (centre - s1),
+                      "alpha": theta, "alpha_paper": theta, "est_origin": s1 + (centre - s1) - _rot(theta) @ (centre - s1),
                       "true_x": centre[0], "true_z": centre[1], "true_theta": theta})
     return steps
 
@@ -81,3 +81,66 @@ def test_a_rolling_circle_is_reconstructed_on_its_circle(method):
         assert distance_to_polygon(points, circle).max() < tolerance
     # the points spread along the boundary as the object turned (30 deg), not in one spot
     assert np.ptp(recon.f1[:, 1]) > 0.015
+
+
+def _tangent_configuration(scale):
+    """Previous contacts level, 70 mm apart; then P1 moves 0.4 mm down and P2 0.3 mm up, the way
+    contacts on opposite sides move as the object turns. The segment changes by (0, L1 + L2), so
+    circle (9) moved by the segment and circle (10) touch at one point, the true P2. The radii are
+    the true L1, L2 times ``scale``: below 1 the circles just miss (noise in L or d)."""
+    d, l1, l2 = 0.07, 0.0004, 0.0003
+    c1, c2 = np.zeros(2), np.array([d, 0.0])
+    p1, p2 = np.array([0.0, -l1]), np.array([d, l2])
+    seg = p2 - p1
+    return c1, c2, l1 * scale, l2 * scale, float(np.hypot(*seg)), float(np.arctan2(seg[1], seg[0])), p1, p2
+
+
+def test_exactly_tangent_circles_give_the_tangent_point():
+    c1, c2, l1, l2, d, slope, p1, p2 = _tangent_configuration(1.0)
+    out = paper_step(c1, c2, l1, l2, d, slope, heading2=c2 + np.array([0.0, l2]))
+    assert out.case in ("solved", "tangent")
+    assert out.p2 == pytest.approx(p2, abs=1e-7) and out.p1 == pytest.approx(p1, abs=1e-7)
+
+
+def test_circles_that_just_miss_are_taken_at_the_tangent_point_within_the_tolerance():
+    c1, c2, l1, l2, d, slope, p1, p2 = _tangent_configuration(0.99)  # apart by 1 % of L1 + L2
+    heading = c2 + np.array([0.0005, 0.0005])  # a heading off the true direction, to tell the cases apart
+    out = paper_step(c1, c2, l1, l2, d, slope, heading2=heading, tolerance=0.05)
+    assert out.case == "tangent"
+    # on the line of centres, between both circles, each missed by its share of the gap
+    assert out.p2 == pytest.approx(p2, abs=0.01 * (l1 + l2)) and out.p2[0] == pytest.approx(c2[0], abs=1e-12)
+    assert np.linalg.norm(out.p2 - c2) == pytest.approx(np.linalg.norm(p2 - c2), rel=1e-9)
+    # without a tolerance the same step falls back: P2 dead-reckoned L2 towards the heading
+    fallback = paper_step(c1, c2, l1, l2, d, slope, heading2=heading, tolerance=0.0)
+    assert fallback.case == "fallback"
+    assert fallback.p2 == pytest.approx(c2 + (heading - c2) / np.linalg.norm(heading - c2) * l2, abs=1e-12)
+    assert fallback.p2 - fallback.p1 == pytest.approx([d * np.cos(slope), d * np.sin(slope)], abs=1e-12)
+
+
+def test_circles_far_apart_fall_back_whatever_the_tolerance():
+    c1, c2, l1, l2, d, slope, _, _ = _tangent_configuration(0.8)  # apart by 25 %
+    assert paper_step(c1, c2, l1, l2, d, slope, heading2=c2 + [0.0, 1e-3], tolerance=0.05).case == "fallback"
+
+
+def test_the_fallback_path_over_a_trial_is_counted_and_dead_reckons_along_finger_2s_pad():
+    """The rolling circle with every L halved: circles (9) + v and (10) never meet (the points
+    cannot move so little and still turn the segment that much), so every step falls back and
+    P2 moves by L2 along finger 2's pad tangent in the object frame."""
+    raw = _rolling_circle_steps()
+    for step in raw:
+        step["l1"], step["l2"] = 0.5 * step["l1"], 0.5 * step["l2"]
+    steps = TrialSteps.from_steps(raw)
+    recon = reconstruct(steps, "paper")
+    assert recon.fallback_fraction == 1.0 and list(recon.cases[:2]) == ["solved", "fallback"]
+    moved = np.linalg.norm(np.diff(recon.f2, axis=0), axis=1)
+    assert moved == pytest.approx(np.abs(steps.l2[1:]), rel=1e-9)
+    # the true, unhalved arcs solve (9)-(12) at every step
+    assert reconstruct(TrialSteps.from_steps(_rolling_circle_steps()), "paper").fallback_fraction == 0.0
+
+
+def test_only_the_eqs_9_to_16_methods_report_a_fallback_fraction():
+    steps = TrialSteps.from_steps(_rolling_circle_steps())
+    for method in ("paper", "paper-eq8"):
+        assert reconstruct(steps, method).fallback_fraction is not None
+    for method in ("pose", "smooth"):
+        assert reconstruct(steps, method).fallback_fraction is None

@@ -31,7 +31,7 @@ def test_collect_reads_every_trial_with_its_latest_result(stored):
     data = collect(db, "t")
     assert sorted(r.id for r in data.trials) == sorted(ids.values())
     for row in data.trials:
-        assert row.status == "ok" and row.recognized == row.object and row.method == "paper"
+        assert row.status == "ok" and row.recognized == row.object and row.method == "smooth"
         assert row.noise == "default"
     assert [r.object for r in collect(db, "t", objects=["ellipse"]).trials] == ["ellipse"]
     assert not collect(db, "t", since="2999-01-01").trials

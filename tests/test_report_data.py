@@ -16,7 +16,7 @@ ROW = {"id": 1, "object": "cylinder", "seed": 0, "status": "ok", "recognized": "
 def test_trial_rows_refuse_unknown_status_and_method_naming_the_allowed_ones():
     with pytest.raises(ValueError, match="ok, dropped, aborted, error"):
         TrialRow(**{**ROW, "status": "crashed"})
-    with pytest.raises(ValueError, match="pose, paper"):
+    with pytest.raises(ValueError, match="paper, paper-eq8, pose, smooth"):
         TrialRow(**{**ROW, "method": "icp"})
     with pytest.raises(ValueError, match="reserved"):
         TrialRow(**{**ROW, "object": "unknown"})

@@ -51,3 +51,25 @@ def test_the_pose_tracker_maps_the_first_contact_to_the_object_origin():
     assert tracker.to_object(first.point) == pytest.approx([0.0, 0.0])
     tracker.theta = np.pi / 2
     assert tracker.to_object(first.point + np.array([0.0, 0.01])) == pytest.approx([0.01, 0.0])
+
+
+def test_the_tracked_origin_follows_a_long_rigid_turn_about_a_distant_pivot():
+    """30 one-degree steps about a pivot 40 mm from the origin (the contacts keep their cells, so
+    no rolling): the origin must come out where the turn took it. A lever arm taken at the start
+    of each step instead of mid-step drifts by delta-theta^2 r / 2 a step (0.18 mm here)."""
+    c1, c2 = np.array([0.0, 0.1]), np.array([0.07, 0.1])
+    pivot, step = np.array([0.035, 0.12]), np.radians(1.0)
+    tangent = np.array([0.0, 1.0])
+
+    def samples(angle):
+        turn = _rot(angle)
+        return (ContactSample(pivot + turn @ (c1 - pivot), turn @ tangent, 0.004, "a"),
+                ContactSample(pivot + turn @ (c2 - pivot), turn @ tangent, 0.005, "b"))
+
+    tracker = PoseTracker.start(samples(0.0)[0])
+    for k in range(30):
+        tracker.advance(*samples(k * step), *samples((k + 1) * step))
+    angle = 30 * step
+    expected_origin = pivot + _rot(angle) @ (c1 - pivot)
+    assert np.abs(tracker.origin - expected_origin).max() < 1e-5
+    assert tracker.theta == pytest.approx(30 * 2 * np.tan(step / 2), rel=1e-9)

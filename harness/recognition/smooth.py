@@ -9,8 +9,7 @@ the same stretch of boundary back and forth, so every revisit of a stretch ties 
 apart together (the loop closures that dead reckoning lacks).
 
 Unknowns (millimetres and radians inside, metres out):
-* pose_i = (X_i, theta_i), i >= 1, the object frame's origin and rotation in the grasp frame;
-  pose_0 is the frame's definition (Fig. 3: X_0 = P1_0, theta_0 = 0) and not estimated;
+* pose_i = (X_i, theta_i), the object frame's origin and rotation in the grasp frame, every step;
 * each finger's contour portion, an ``ArcCurve`` (knots every ``knot_mm`` along the surface).
 
 Residuals, each divided by its sigma (the noise model):
@@ -23,7 +22,13 @@ Residuals, each divided by its sigma (the noise model):
 * smoothness: the third difference of each curve's knots (a change of curvature, ``bend_mm``),
   so circles and straight stretches cost nothing;
 * motion: each step's pose change against the rolling estimator's (``step_mm``, ``step_rad``),
-  a weak prior that only matters where the contacts say little.
+  a weak prior that only matters where the contacts say little;
+* the frame (Fig. 3), as two stiff residuals: theta_0 = 0, and the origin is the point of the
+  object finger 1 touched at step 0, gamma_1(a_10) = 0. Why not simply fix X_0 = P1_0 as
+  measured: moving the curve by delta and every X_i by -R(theta_i) delta changes no other
+  residual, so step 0's one noisy contact would place the whole contour (a 0.1 mm offset of
+  every point for 0.1 mm of noise there). Tied to the curve, the frame uses every step.
+  The points are returned as the other methods give them, seen from the measured P1_0.
 A robust loss (soft L1) keeps a bad frame from pulling the track. It starts from the ``pose``
 method's track and points, uses no ground truth, and is deterministic (an exact sparse Jacobian;
 Levenberg-Marquardt with a sparse direct solve, ``harness.recognition.sparse_lm``).
@@ -42,6 +47,8 @@ from harness.recognition.paper import object_frame, turn
 from harness.recognition.reconstruct import Reconstruction, TrialSteps
 
 MM = 1000.0
+#: The frame's two residuals (rad, mm): stiff, so the frame is the paper's to ~1e-6.
+FRAME_SIGMA = 1e-6
 
 
 @dataclass(frozen=True)
@@ -49,7 +56,7 @@ class SmoothSpec:
     """The noise model and the problem's resolution (sigmas in mm, rad, or relative)."""
 
     knot_mm: float = 1.0
-    along_mm: float = 0.5
+    along_mm: float = 0.1
     across_mm: float = 0.15
     tangent_rad: float = 0.06
     slip: float = 0.1
@@ -71,7 +78,7 @@ class _Problem:
     curves: tuple[ArcCurve, ArcCurve]
     local: tuple  # per finger: ArcCurve.local(arcs) -> (cols, point weights, tangent weights)
     odometry: np.ndarray  # (n - 1, 3) the rolling estimator's pose increments
-    anchor: np.ndarray  # (3,) pose 0
+    origin: tuple  # ArcCurve.local at finger 1's arc at step 0: where the frame's origin is
     spec: SmoothSpec
 
     @property
@@ -80,13 +87,13 @@ class _Problem:
 
     def offsets(self) -> tuple[int, int]:
         """The first column of each curve's knots (after the poses)."""
-        m = 3 * (self.n - 1)
+        m = 3 * self.n
         return m, m + 2 * self.curves[0].knots
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Unknowns -> poses (n, 3) with pose 0 prepended, knots of curve 1 and 2 (k, 2)."""
+        """Unknowns -> poses (n, 3), knots of curve 1 and 2 (k, 2)."""
         a, b = self.offsets()
-        return np.vstack([self.anchor, x[:a].reshape(-1, 3)]), x[a:b].reshape(-1, 2), x[b:].reshape(-1, 2)
+        return x[:a].reshape(-1, 3), x[a:b].reshape(-1, 2), x[b:].reshape(-1, 2)
 
 
 def smooth(steps: TrialSteps, spec: SmoothSpec = SmoothSpec()) -> Reconstruction:
@@ -94,8 +101,9 @@ def smooth(steps: TrialSteps, spec: SmoothSpec = SmoothSpec()) -> Reconstruction
     fit = sparse_lm.solve(lambda x: _residuals(x, problem), lambda x: _jacobian(x, problem),
                           _initial(problem, steps), spec.loss_scale, spec.max_iterations)
     poses, q1, q2 = problem.split(fit.x)
-    f1, _ = _on_curve(problem.local[0], q1)
-    f2, _ = _on_curve(problem.local[1], q2)
+    seen_from_p1 = poses[0, :2] - problem.s[0][0]  # the estimated origin, from the measured P1_0
+    f1 = _on_curve(problem.local[0], q1)[0] + seen_from_p1
+    f2 = _on_curve(problem.local[1], q2)[0] + seen_from_p1
     track = np.column_stack([poses[:, :2] / MM, poses[:, 2]])
     return Reconstruction("smooth", f1 / MM, f2 / MM, problem.arcs[0] / MM, problem.arcs[1] / MM, pose=track)
 
@@ -106,12 +114,12 @@ def _problem(steps: TrialSteps, spec: SmoothSpec) -> _Problem:
     track = np.column_stack([steps.origin * MM, steps.alpha])
     return _Problem(s=(steps.s1 * MM, steps.s2 * MM), t=(turn(steps.n1, 1), turn(steps.n2, -1)), arcs=arcs,
                     curves=curves, local=tuple(c.local(a) for c, a in zip(curves, arcs)),
-                    odometry=np.diff(track, axis=0), anchor=np.array([*steps.s1[0] * MM, 0.0]), spec=spec)
+                    odometry=np.diff(track, axis=0), origin=curves[0].local(arcs[0][:1]), spec=spec)
 
 
 def _initial(problem: _Problem, steps: TrialSteps) -> np.ndarray:
     """The ``pose`` method's track, and each curve fitted to the points it maps (linear LSQ)."""
-    track = np.column_stack([steps.origin * MM, steps.alpha])[1:]
+    track = np.column_stack([steps.origin * MM, steps.alpha])
     knots = []
     for k, s in enumerate(problem.s):
         points = object_frame(s - steps.origin * MM, steps.alpha)
@@ -175,6 +183,8 @@ def _residuals(x: np.ndarray, problem: _Problem) -> np.ndarray:
         out.append((problem.curves[k].third_differences() @ knots[k]).ravel() / problem.spec.bend_mm)
     motion = np.diff(poses, axis=0) - problem.odometry
     out += [motion[:, :2].ravel() / problem.spec.step_mm, motion[:, 2] / problem.spec.step_rad]
+    origin = _on_curve(problem.origin, knots[0])[0][0]
+    out.append(np.array([poses[0, 2], *origin]) / FRAME_SIGMA)
     return np.concatenate(out)
 
 
@@ -190,9 +200,8 @@ def _jacobian(x: np.ndarray, problem: _Problem):
         knot_cols, weights, slopes = problem.local[k]
         for _, d_pose, vector, uses_point in _contact_terms(problem, k, poses, knots[k]):
             r = row + steps
-            moving = steps > 0
             for a in range(3):
-                rows.append(r[moving]), cols.append(3 * (steps[moving] - 1) + a), vals.append(d_pose[moving, a])
+                rows.append(r), cols.append(3 * steps + a), vals.append(d_pose[:, a])
             coef = weights if uses_point else slopes
             for axis in range(2):
                 rows.append(np.repeat(r, 4)), cols.append((offset + 2 * knot_cols + axis).ravel())
@@ -206,8 +215,14 @@ def _jacobian(x: np.ndarray, problem: _Problem):
     for block, (width, first, sigma) in enumerate(((2, 0, spec.step_mm), (1, 2, spec.step_rad))):
         for a in range(width):
             r = row + np.arange(n - 1) * width + a
-            rows.append(r), cols.append(3 * np.arange(n - 1) + first + a), vals.append(np.full(n - 1, 1.0 / sigma))
-            rows.append(r[1:]), cols.append(3 * np.arange(n - 2) + first + a), vals.append(np.full(n - 2, -1.0 / sigma))
+            rows.append(r), cols.append(3 * np.arange(1, n) + first + a), vals.append(np.full(n - 1, 1.0 / sigma))
+            rows.append(r), cols.append(3 * np.arange(n - 1) + first + a), vals.append(np.full(n - 1, -1.0 / sigma))
         row += (n - 1) * width
+    knot_cols, weights, _ = problem.origin
+    rows.append(np.array([row])), cols.append(np.array([2])), vals.append(np.array([1.0 / FRAME_SIGMA]))
+    for axis in range(2):
+        rows.append(np.full(4, row + 1 + axis)), cols.append(problem.offsets()[0] + 2 * knot_cols[0] + axis)
+        vals.append(weights[0] / FRAME_SIGMA)
+    row += 3
     shape = (row, len(x))
     return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=shape).tocsr()

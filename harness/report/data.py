@@ -18,11 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from harness.recognition.reconstruct import METHODS  # numpy only
+
 STATUSES = ("ok", "dropped", "aborted", "error")
-METHODS = ("pose", "paper", "paper-eq8", "smooth")
-#: The reconstruction method whose numbers are the headline ones (``harness.recognition.reconstruct``'s default).
-#: The reconstruction the harness uses by default (``MatchSpec.method``): the better one measured.
-DEFAULT_METHOD = "paper"
+#: The reconstruction method whose numbers are the headline ones: the harness's default
+#: (``MatchSpec.method``), the best one measured (README, Measured).
+DEFAULT_METHOD = "smooth"
 #: How a trial with no recognised model is shown; ``TrialRow.recognized`` holds None for it.
 UNKNOWN = "unknown"
 

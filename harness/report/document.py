@@ -65,7 +65,7 @@ def report_blocks(data: ReportData, summary: dict, paths: dict[str, Path]) -> li
               Heading("Reconstruction error"),
               Image(paths["error_by_object"], "RMS distance of the reconstructed boundary points to the true contour, "
                                               "per object; each point is a trial."),
-              Image(paths["error_by_method"], "The same error for the two reconstruction methods side by side.")]
+              Image(paths["error_by_method"], "The same error for every reconstruction method present, side by side.")]
     if data.shapes:
         blocks += [Heading("Reconstructed shapes (Fig. 9)"),
                    Paragraph("Model contour (light blue line), reconstructed boundary of finger f1 (red) and f2 (dark "
