@@ -52,7 +52,7 @@ def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = Non
 
 
 def summarise_rows(rows: list[dict]) -> dict[str, Any]:
-    """Per method: median RMS per object, over Table II and over the others; right / total;
+    """Per method: median RMS per object, over Table II and over the others; right / total (each);
     the fallback fraction's median and range; ``smooth``'s time per trial."""
     out: dict[str, Any] = {"methods_trials": len({r["trial_id"] for r in rows})}
     by_object: dict[str, dict[str, float]] = {}
@@ -62,7 +62,9 @@ def summarise_rows(rows: list[dict]) -> dict[str, Any]:
             by_object.setdefault(name, {})[method] = _median([r["rms_mm"] for r in mine if r["object"] == name])
         out[f"{method}_rms_mm_table_ii"] = _median([r["rms_mm"] for r in mine if r["object"] in TABLE_II])
         out[f"{method}_rms_mm_others"] = _median([r["rms_mm"] for r in mine if r["object"] not in TABLE_II])
-        out[f"{method}_right"] = f"{sum(r['right'] for r in mine)}/{len(mine)}"
+        for part, chosen in (("table_ii", [r for r in mine if r["object"] in TABLE_II]),
+                             ("others", [r for r in mine if r["object"] not in TABLE_II])):
+            out[f"{method}_right_{part}"] = f"{sum(r['right'] for r in chosen)}/{len(chosen)}"
         fallbacks = [r["fallback"] for r in mine if r["fallback"] is not None]
         if fallbacks:
             out[f"{method}_fallback_median"] = round(float(np.median(fallbacks)), 3)
