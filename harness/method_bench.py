@@ -26,6 +26,8 @@ OTHER_SHAPES = (("wide-ellipse", "ellipse", {"a": 40.0, "b": 28.0}),
                 ("hexagon", "polygon", {"n": 6.0, "r": 40.0, "fillet": 8.0}),
                 ("squircle", "superellipse", {"a": 36.0, "b": 30.0, "n": 3.0}),
                 ("bean", "bean", {}))
+#: ``paper`` with eqs. 9-16 taken strictly, the way it was before the near-tangent case.
+STRICT = "paper-strict"
 
 
 def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = None) -> dict[str, Any]:
@@ -40,10 +42,12 @@ def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = Non
         trial = load_trial(db, trial_id)
         for method in METHODS:
             result = recognize_steps(db, trial["steps"], MatchSpec(method=method), method, trial["object_contour"])
-            rows.append({"trial_id": trial_id, "object": trial["object"], "method": method,
+            rows.append({"trial_id": trial_id, "object": trial["object"], "seed": trial["seed"], "method": method,
                          "rms_mm": result["reconstruction_rms_mm"], "right": result["recognized"] == trial["object"],
-                         "fallback": result["fallback_fraction"]})
+                         "recognized": result["recognized"], "fallback": result["fallback_fraction"]})
         steps = TrialSteps.from_steps(trial["steps"])
+        rows.append({"trial_id": trial_id, "object": trial["object"], "seed": trial["seed"], "method": STRICT,
+                     **_strict_paper(db, steps, trial["object"], trial["object_contour"])})
         start = time.perf_counter()
         reconstruct(steps, "smooth")
         rows.append({"trial_id": trial_id, "object": trial["object"], "method": "smooth-time",
@@ -51,13 +55,32 @@ def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = Non
     return summarise_rows(rows)
 
 
+def _strict_paper(db, steps: TrialSteps, name: str, contour_mm) -> dict[str, Any]:
+    """``paper`` with eqs. 9-16 taken strictly (no tangent case): what it was before, for the
+    before/after of the fallback fraction."""
+    from harness.catalog import model_index
+    from harness.recognition.match import match
+    from harness.recognition.reconstruct import reconstruction_rms
+    from harness.recognition.signature import signature
+    from harness.spec import MatchSpec
+
+    spec = MatchSpec(method="paper")
+    recon = reconstruct(steps, "paper", tangent_tolerance=0.0)
+    found = match(signature(recon), model_index(db, spec.spacing_mm), spec)
+    return {"rms_mm": round(reconstruction_rms(recon, steps, contour_mm), 4), "right": found.recognized == name,
+            "recognized": found.recognized, "fallback": recon.fallback_fraction}
+
+
 def summarise_rows(rows: list[dict]) -> dict[str, Any]:
-    """Per method: median RMS per object, over Table II and over the others; right / total (each);
+    """Per method: median RMS per object, over Table II and over the others; right / total (each)
+    and the misses;
     the fallback fraction's median and range; ``smooth``'s time per trial."""
     out: dict[str, Any] = {"methods_trials": len({r["trial_id"] for r in rows})}
     by_object: dict[str, dict[str, float]] = {}
-    for method in METHODS:
+    for method in (*METHODS, STRICT):
         mine = [r for r in rows if r["method"] == method]
+        if not mine:
+            continue
         for name in sorted({r["object"] for r in mine}):
             by_object.setdefault(name, {})[method] = _median([r["rms_mm"] for r in mine if r["object"] == name])
         out[f"{method}_rms_mm_table_ii"] = _median([r["rms_mm"] for r in mine if r["object"] in TABLE_II])
@@ -65,6 +88,8 @@ def summarise_rows(rows: list[dict]) -> dict[str, Any]:
         for part, chosen in (("table_ii", [r for r in mine if r["object"] in TABLE_II]),
                              ("others", [r for r in mine if r["object"] not in TABLE_II])):
             out[f"{method}_right_{part}"] = f"{sum(r['right'] for r in chosen)}/{len(chosen)}"
+        out[f"{method}_misses"] = [f"{r['object']} seed {r.get('seed')} -> {r.get('recognized') or 'unknown'}"
+                                   for r in mine if not r["right"]]
         fallbacks = [r["fallback"] for r in mine if r["fallback"] is not None]
         if fallbacks:
             out[f"{method}_fallback_median"] = round(float(np.median(fallbacks)), 3)

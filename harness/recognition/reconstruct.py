@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.recognition.paper import FALLBACK, object_frame, paper_points
+from harness.recognition.paper import FALLBACK, TANGENT_TOLERANCE, object_frame, paper_points
 
 METHODS = ("paper", "paper-eq8", "pose", "smooth")
 
@@ -103,7 +103,9 @@ class Reconstruction:
         return self.f1 + steps.s1[0], self.f2 + steps.s1[0]
 
 
-def reconstruct(steps: TrialSteps, method: str = "pose") -> Reconstruction:
+def reconstruct(steps: TrialSteps, method: str = "pose", tangent_tolerance: float = TANGENT_TOLERANCE) -> Reconstruction:
+    """``method``'s boundary points; ``tangent_tolerance`` is eqs. 9-16's (0: strictly, as until
+    the near-tangent case was handled; ``harness.recognition.paper``)."""
     if method not in METHODS:
         raise ValueError(f"unknown reconstruction method {method!r}; use one of {', '.join(METHODS)}")
     if method == "smooth":
@@ -119,7 +121,7 @@ def reconstruct(steps: TrialSteps, method: str = "pose") -> Reconstruction:
         if steps.alpha_paper is None:
             raise ValueError("paper-eq8 needs eq. (8)'s alpha (alpha_paper) in the steps")
         alpha = steps.alpha_paper
-    f1, f2, cases = paper_points(steps.s1, steps.s2, steps.n2, steps.l1, steps.l2, alpha)
+    f1, f2, cases = paper_points(steps.s1, steps.s2, steps.n2, steps.l1, steps.l2, alpha, tangent_tolerance)
     return Reconstruction(method, f1, f2, arc1, arc2, cases=cases)
 
 

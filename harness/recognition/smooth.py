@@ -142,15 +142,6 @@ def _rotate(c: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], -1)
 
 
-def _unrotate(c: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], -1)
-
-
-def _perp(v: np.ndarray) -> np.ndarray:
-    """v turned by +90 deg: cross(a, b) = perp(a) . b."""
-    return np.stack([-v[:, 1], v[:, 0]], -1)
-
-
 def _contact_terms(problem: _Problem, k: int, poses: np.ndarray, knots: np.ndarray):
     """Finger k's four residual rows per step (along, across, normal, slip), with, per row kind,
     the derivative by (X_x, X_z, theta) and the object-frame vector that the point or tangent
@@ -160,18 +151,17 @@ def _contact_terms(problem: _Problem, k: int, poses: np.ndarray, knots: np.ndarr
     point, tangent = _on_curve(problem.local[k], knots)
     world_p, world_t = _rotate(c, s, point), _rotate(c, s, tangent)
     t = problem.t[k]
-    across = _perp(t)  # cross(t, v) = across . v
+    across = turn(t, 1)  # cross(t, v) = across . v
     miss = world_p + poses[:, :2] - problem.s[k]
+    kinds = ((miss, t, spec.along_mm, True, 0.0), (miss, across, spec.across_mm, True, 0.0),
+             (world_t, across, spec.tangent_rad, False, 0.0), (world_t, t, spec.slip, False, 1.0))
     terms = []
-    for value_of, direction, sigma, uses_point in ((miss, t, spec.along_mm, True), (miss, across, spec.across_mm, True),
-                                                   (world_t, across, spec.tangent_rad, False),
-                                                   (world_t, t, spec.slip, False)):
-        value = (value_of * direction).sum(-1)
-        if not uses_point:
-            value = value - (1.0 if direction is t else 0.0)
-        lever = _perp(world_p if uses_point else world_t)  # d(R v)/d theta = perp(R v)
-        d_pose = np.column_stack([direction * (1.0 if uses_point else 0.0), (lever * direction).sum(-1)]) / sigma
-        terms.append((value / sigma, d_pose, _unrotate(c, s, direction) / sigma, uses_point))
+    for vector, direction, sigma, on_point, target in kinds:
+        value = (vector * direction).sum(-1) - target
+        lever = turn(world_p if on_point else world_t, 1)  # d(R v)/d theta = R v turned +90 deg
+        d_origin = direction if on_point else np.zeros_like(direction)
+        d_pose = np.column_stack([d_origin, (lever * direction).sum(-1)]) / sigma
+        terms.append((value / sigma, d_pose, object_frame(direction, poses[:, 2]) / sigma, on_point))
     return terms
 
 
@@ -212,7 +202,7 @@ def _jacobian(x: np.ndarray, problem: _Problem):
         for axis in range(2):
             rows.append(row + 2 * dr + axis), cols.append(offset + 2 * dc + axis), vals.append(diffs[dr, dc])
         row += 2 * len(diffs)
-    for block, (width, first, sigma) in enumerate(((2, 0, spec.step_mm), (1, 2, spec.step_rad))):
+    for width, first, sigma in ((2, 0, spec.step_mm), (1, 2, spec.step_rad)):
         for a in range(width):
             r = row + np.arange(n - 1) * width + a
             rows.append(r), cols.append(3 * np.arange(1, n) + first + a), vals.append(np.full(n - 1, 1.0 / sigma))
