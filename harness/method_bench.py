@@ -133,3 +133,18 @@ def bench_methods(table_ii_seeds: int = 3, other_seeds: int = 2) -> dict[str, An
         out = compare_methods(db)
         db.conn.close()
     return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m harness.method_bench DB [TRIAL_ID ...]``: ``compare_methods`` on stored trials, as JSON."""
+    import json
+    import sys
+
+    from harness.db import open_db
+
+    args = sys.argv[1:] if argv is None else argv
+    print(json.dumps(compare_methods(open_db(args[0]), [int(a) for a in args[1:]] or None), indent=1))
+
+
+if __name__ == "__main__":
+    main()
