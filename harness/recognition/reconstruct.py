@@ -112,10 +112,9 @@ def reconstruct(steps: TrialSteps, method: str = "pose", tangent_tolerance: floa
         from harness.recognition.smooth import smooth  # scipy's optimiser, loaded when used
         return smooth(steps)
     arc1, arc2 = steps.u1 - steps.u1[0], steps.u2 - steps.u2[0]
-    track = np.column_stack([steps.origin, steps.alpha])
     if method == "pose":
         f1, f2 = _pose(steps)
-        return Reconstruction(method, f1, f2, arc1, arc2, pose=track)
+        return Reconstruction(method, f1, f2, arc1, arc2, pose=np.column_stack([steps.origin, steps.alpha]))
     alpha = steps.alpha
     if method == "paper-eq8":
         if steps.alpha_paper is None:
