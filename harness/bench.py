@@ -167,8 +167,15 @@ def bench_sensing() -> dict[str, float]:
     return figures(collect())
 
 
+def bench_methods() -> dict:
+    """The four reconstruction methods on the same trials (``harness.method_bench``)."""
+    from harness.method_bench import bench_methods as run_methods
+
+    return run_methods()
+
+
 BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match,
-                                          "nightly": bench_nightly, "sensing": bench_sensing}
+                                          "nightly": bench_nightly, "sensing": bench_sensing, "methods": bench_methods}
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:
