@@ -131,7 +131,7 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
 SPEC_FLAGS = {
     "cycles": "manipulation.cycles", "delta_theta": "grasp.delta_theta_deg", "delta_alpha": "manipulation.delta_alpha_deg",
     "rho": "manipulation.rho_mm", "force": "grasp.force_desired_n", "mu": "manipulation.mu",
-    "estimator": "manipulation.estimator",
+    "estimator": "manipulation.estimator", "matcher": "match.matcher",
 }
 
 
@@ -178,9 +178,11 @@ def _parse_value(raw: str):
 @db_option
 @connection_options
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
+@click.option("--grasps", type=click.IntRange(1, 20), default=1, show_default=True, help="Up to N grasps, fused; stops once confident.")
+@click.option("--matcher", type=click.Choice(["probabilistic", "paper"]), default=None, help="Recognition matcher.")
 @json_option
 def trial(object_name, object_file, backend, seed, config_path, settings, cycles, delta_theta, delta_alpha, rho,
-          force, mu, estimator, db_path, connection, gui, as_json) -> None:
+          force, mu, estimator, db_path, connection, gui, grasps, matcher, as_json) -> None:
     """Run a trial: grasp the object, roll it ccw then cw until a limit, repeat, store it.
 
     Algorithm 1 of the paper with Table III's parameters; the record (every step's angles,
@@ -194,15 +196,17 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     """
     from harness.db import open_db, resolve_path
     from harness.progress import trial_progress
-    from harness.runner import TrialInterrupted, run_and_store
+    from harness.episode import run_grasps
+    from harness.runner import TrialInterrupted
 
     model = _model(db_path, object_name, object_file)
     spec = _spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
-                      rho=rho, force=force, mu=mu, estimator=estimator)
+                      rho=rho, force=force, mu=mu, estimator=estimator, matcher=matcher)
     db = open_db(db_path)
     try:
         with trial_progress(spec.manipulation.cycles, enabled=not as_json) as on_step:
-            outcome = run_and_store(db, backend, model, spec, seed, on_step=on_step, gui=gui, **connection)
+            outcome = run_grasps(db, backend, model, spec, seed, grasps, on_step=on_step, gui=gui, **connection,
+                                 before_grasp=lambda k: click.echo(f"grasp {k + 1}: turn the object and present it again", err=True))
     except TrialInterrupted as stop:
         click.echo(f"harness: trial {stop.outcome.trial_id} interrupted; stored as aborted in {resolve_path(db_path)}",
                    err=True)
@@ -237,6 +241,8 @@ def _trial_rows(r: dict, where) -> list[tuple[str, str]]:
     if "recognized" in r:
         found = r["recognized"] or "unknown"
         detail = "" if r.get("score") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
+        if r.get("confidence") is not None:
+            detail = f" (confidence {r['confidence']:.2f}, {r.get('grasps') or 1} grasp(s))"
         rows.insert(1, ("recognised", found + detail))
         if r.get("reconstruction_rms_mm") is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))
@@ -462,9 +468,11 @@ def forget(name, db_path) -> None:
 @cli.command()
 @click.argument("trial_id", type=int)
 @click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction method.")
+@click.option("--matcher", type=click.Choice(["probabilistic", "paper"]), default=None, help="Recognition matcher.")
+@click.option("--episode", "episode", is_flag=True, help="ID is an episode: re-run the fused recognition of its grasps.")
 @db_option
 @json_option
-def recognize(trial_id, method, db_path, as_json) -> None:
+def recognize(trial_id, method, matcher, episode, db_path, as_json) -> None:
     """Reconstruct and recognise a stored trial again, against today's models, without the hand.
 
     \b
@@ -472,21 +480,23 @@ def recognize(trial_id, method, db_path, as_json) -> None:
         harness recognize 12 --method pose
     """
     from harness.db import open_db
-    from harness.recognize import recognize_stored
-    from harness.spec import MatchSpec
+    from harness.recognize import recognize_again
 
-    result = recognize_stored(open_db(db_path), trial_id, MatchSpec(), method)
+    result = recognize_again(open_db(db_path), trial_id, method, matcher, episode)
 
     def human(r):
         rows = [("trial", str(r["trial_id"])), ("object", r["object"]), ("recognised", r["recognized"] or "unknown"),
                 ("method", r["method"])]
-        rows += [(f"candidate {k + 1}", f"{c['name']} score {c['score']:.2f} R^2 {c['r2']:.2f}")
-                 for k, c in enumerate(r["candidates"][:5])]
-        if r["reconstruction_rms_mm"] is not None:
+        rows += [(f"candidate {k + 1}", _candidate_text(c)) for k, c in enumerate(r["candidates"][:5])]
+        if r.get("reconstruction_rms_mm") is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS"))
         table("Recognition", rows)
 
     emit(result, as_json, human)
+
+
+def _candidate_text(c: dict) -> str:
+    return f"{c['name']} score {c['score']:.2f}" + ("" if c.get("r2") is None else f" R^2 {c['r2']:.2f}")
 
 
 cli.add_command(hand)

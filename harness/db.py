@@ -88,6 +88,22 @@ def m005_trial_noise_and_run(db: sqlite_utils.Database) -> None:
     db["trials"].create_index(["run"])
 
 
+@migrations()
+def m006_episodes(db: sqlite_utils.Database) -> None:
+    """Episodes: several grasps of one object, each its own trial row, recognised together
+    (``harness trial --grasps N``); a trial of no episode has ``episode`` null. Results say
+    which matcher made them, its posterior and confidence, and, for an episode's fused result,
+    the episode and how many grasps it used."""
+    db["episodes"].create({"id": int, "object": str, "backend": str, "seed": int, "grasps_planned": int,
+                           "created": str}, pk="id")
+    db["trials"].add_column("episode", int)
+    db["trials"].add_column("grasp", int)
+    db["trials"].create_index(["episode"])
+    for column, kind in (("matcher", str), ("posterior", str), ("confidence", float), ("episode", int),
+                         ("grasps", int)):
+        db["results"].add_column(column, kind)
+
+
 def _migrate(db: sqlite_utils.Database) -> None:
     """Apply pending migrations. Two processes opening a new database at once can both see a
     migration pending; the second then fails on what the first created, and simply re-checks."""

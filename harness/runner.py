@@ -36,10 +36,11 @@ def run_and_store(db: sqlite_utils.Database, backend: str, model, spec: TrialSpe
 
 
 def store_outcome(db: sqlite_utils.Database, record: TrialRecord, model, spec: TrialSpec,
-                  run: str | None = None) -> TrialOutcome:
+                  run: str | None = None, episode: int | None = None, grasp: int | None = None) -> TrialOutcome:
     """Store a finished trial (of any status), recognise it if it ended ok, and say what it was.
-    The nightly calls this in its parent process for records its workers made."""
-    trial_id = save_trial(db, record, model, run=run)
+    The nightly calls this in its parent process for records its workers made; an episode
+    (``harness.episode``) for each of its grasps."""
+    trial_id = save_trial(db, record, model, run=run, episode=episode, grasp=grasp)
     report = {"trial_id": trial_id, "object": record.object_name, "backend": record.backend, "seed": record.seed,
               **summary(record), "message": record.message, **_recognition(db, trial_id, record, model, spec)}
     return TrialOutcome(trial_id, record, report)
@@ -47,12 +48,12 @@ def store_outcome(db: sqlite_utils.Database, record: TrialRecord, model, spec: T
 
 def _recognition(db, trial_id: int, record: TrialRecord, model, spec: TrialSpec) -> dict[str, Any]:
     """Reconstruct and recognise a finished trial; a trial that did not end ``ok`` is not."""
-    empty = {"recognized": None, "score": None, "r2": None, "candidates": [], "reconstruction_rms_mm": None,
-             "method": spec.match.method}
+    empty = {"recognized": None, "confidence": None, "posterior": None, "grasps": 0, "score": None, "r2": None,
+             "candidates": [], "reconstruction_rms_mm": None, "method": spec.match.method, "matcher": spec.match.matcher}
     if record.status != "ok" or len(record.steps) < MIN_STEPS:
         return empty
     truth = model.contour.points if record.steps[0].true_pose is not None else None
-    result = recognize_steps(db, record.steps, spec.match, true_contour_mm=truth)
+    result = recognize_steps(db, record.steps, spec.match, true_contour_mm=truth, sensor=spec.sensor)
     store_result(db, trial_id, result, spec.match)
     return public(result)
 

@@ -192,6 +192,9 @@ class ManipulationSpec:
             raise ConfigError(f"manipulation.estimator must be one of {', '.join(ESTIMATORS)}")
 
 
+MATCHERS = ("probabilistic", "paper")
+
+
 @dataclass(frozen=True)
 class MatchSpec:
     """Recognition tolerances (``harness.recognition.match``); stored with every result."""
@@ -210,14 +213,48 @@ class MatchSpec:
     flat_spread_mm: float = 0.3
     fit_sigma_mm: float = 1.0
     method: str = "paper"
+    #: Which matcher decides: ``probabilistic`` (posterior with unknown, ``harness.recognition.
+    #: posterior``) or ``paper`` (the R^2 test and score above).
+    matcher: str = "probabilistic"
+    #: The probabilistic matcher. ``recognized`` needs this posterior (and the novelty test).
+    confidence: float = 0.95
+    #: Per-point scale: this floor (what all passes share) with the sensor's localisation and
+    #: ``spread_weight`` x the spread of the passes in each bin (``uncertainty``).
+    sigma_floor_mm: float = 0.3
+    spread_weight: float = 1.0
+    #: Student-t degrees of freedom of the residuals (heavy tails: a few bad points are allowed).
+    t_dof: float = 4.0
+    #: Neighbouring 0.5 mm bins per independent observation (the errors are smooth): tempering.
+    points_per_dof: float = 6.0
+    #: The unknown hypothesis: every point this many scales off.
+    unknown_z: float = 2.5
+    prior_unknown: float = 0.2
+    #: Log-likelihood below unknown's for a model the invariant index did not place in a grasp.
+    missing_penalty: float = 3.0
+    #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
+    novelty_window_mm: float = 5.0
+    novelty_cap: float = 16.0
+    novelty_max: float = 6.0
+    prob_shortlist_models: int = 12
+    prob_shortlist_margin_mm: float = 3.0
+    prob_placements_per_model: int = 3
 
     def validate(self) -> None:
         _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",
-                  "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm")
+                  "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm",
+                  "t_dof", "points_per_dof", "unknown_z", "novelty_window_mm", "novelty_cap", "novelty_max",
+                  "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model")
+        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError("match.r2_min must be within 0..1")
         if self.method not in ("paper", "pose"):
             raise ConfigError("match.method must be 'paper' or 'pose'")
+        if self.matcher not in MATCHERS:
+            raise ConfigError(f"match.matcher must be one of {', '.join(MATCHERS)}")
+        if not 0.0 < self.confidence <= 1.0 or not 0.0 < self.prior_unknown < 1.0:
+            raise ConfigError("match.confidence must be in (0, 1] and match.prior_unknown in (0, 1)")
+        if self.sigma_floor_mm <= 0 and self.spread_weight <= 0:
+            raise ConfigError("match.sigma_floor_mm or match.spread_weight must be positive")
 
 
 @dataclass(frozen=True)

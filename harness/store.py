@@ -43,11 +43,13 @@ def code_version() -> str:
     return f"{__version__}+{commit}" if commit else __version__
 
 
-def save_trial(db: sqlite_utils.Database, record: TrialRecord, model, run: str | None = None) -> int:
-    """Store a trial and its steps in one transaction; returns the trial id."""
+def save_trial(db: sqlite_utils.Database, record: TrialRecord, model, run: str | None = None,
+               episode: int | None = None, grasp: int | None = None) -> int:
+    """Store a trial and its steps in one transaction; returns the trial id. ``episode`` and
+    ``grasp`` link a grasp of a several-grasp episode (``harness.episode``)."""
     figures = summary(record)
     row = {
-        "noise": noise_level(record.spec), "run": run,
+        "noise": noise_level(record.spec), "run": run, "episode": episode, "grasp": grasp,
         "object": record.object_name, "backend": record.backend, "seed": record.seed,
         "spec": json.dumps(record.spec.to_dict()), "code_version": code_version(),
         "started": record.started, "ended": record.ended, "status": record.status, "message": record.message,

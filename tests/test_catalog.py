@@ -105,9 +105,14 @@ def test_a_trial_recognises_and_reports_it(capsys, tmp_path):
     status, out, err = run_cli(capsys, "trial", "--object", "ellipse", "--seed", "3", "--db", db, "--json")
     assert status == 0, err
     report = json.loads(out)
-    assert report["recognized"] == "ellipse" and report["method"] == "paper"
-    assert report["candidates"][0]["name"] == "ellipse" and 0 < report["candidates"][0]["r2"] <= 1
+    assert report["recognized"] == "ellipse" and report["method"] == "paper" and report["matcher"] == "probabilistic"
+    assert report["candidates"][0]["name"] == "ellipse" and report["grasps"] == 1
+    assert report["confidence"] >= 0.95 and set(report["posterior"]) >= {"ellipse", "unknown"}
     assert report["reconstruction_rms_mm"] < 1.0
+    # the paper's matcher on the same trial: its R^2 and score, no posterior
+    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--matcher", "paper", "--db", db, "--json")
+    paper = json.loads(out)
+    assert paper["recognized"] == "ellipse" and 0 < paper["candidates"][0]["r2"] <= 1 and paper["posterior"] is None
     # re-recognised later with the other method, stored again
     status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--method", "pose", "--db", db, "--json")
     again = json.loads(out)

@@ -64,16 +64,22 @@ class Candidate:
         return (pts - self.translation) @ np.array([[c, -s], [s, c]])
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "score": round(self.score, 4), "r2": round(self.r2, 4),
-                "fit_rms_mm": round(self.fit_rms_mm, 4), "invariant_rms_mm": round(self.invariant_rms_mm, 4),
+        return {"name": self.name, "score": round(self.score, 4), "r2": _rounded(self.r2),
+                "fit_rms_mm": round(self.fit_rms_mm, 4), "invariant_rms_mm": _rounded(self.invariant_rms_mm),
                 "mirrored": self.mirrored, "rotation": float(self.rotation),
                 "translation": [float(v) for v in self.translation]}
 
     @staticmethod
     def from_dict(data: dict) -> "Candidate":
-        return Candidate(data["name"], data["score"], data["r2"], data.get("fit_rms_mm", 0.0),
-                         data.get("invariant_rms_mm", 0.0), bool(data.get("mirrored", False)),
+        nan = float("nan")
+        return Candidate(data["name"], data["score"], nan if data["r2"] is None else data["r2"], data.get("fit_rms_mm", 0.0),
+                         nan if data.get("invariant_rms_mm") is None else data.get("invariant_rms_mm", 0.0), bool(data.get("mirrored", False)),
                          float(data.get("rotation", 0.0)), np.array(data.get("translation", [0.0, 0.0])))
+
+
+def _rounded(value: float) -> float | None:
+    """Rounded for storage; None for a figure the matcher did not compute (NaN is not JSON)."""
+    return None if value != value else round(value, 4)
 
 
 @dataclass(frozen=True)

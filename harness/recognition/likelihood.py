@@ -1,0 +1,129 @@
+"""The likelihood of a grasp's reconstructed points under each model: best placement, then
+Student-t residuals scaled per point.
+
+Placements come from the paper's distance-invariant index (``match._invariant_hits``: P1/P2 on
+the f1 chord, P3/P4 near the contour), a few per model and mirror. Each is refined by
+iteratively reweighted point-to-contour ICP: the targets are the feet of the points on the
+model polyline (not its nearest vertices, which sit up to half the 1 mm spacing aside and would
+bias every residual), weighted by the Student-t weights so that a few bad points do not pull
+the placement. The residual of a point is its distance to the placed contour divided by its
+scale (``uncertainty.point_scales``).
+
+The reconstruction's errors are smooth along the boundary (a drift, not white noise), so its
+0.5 mm bins are not independent: the log-likelihood is the sum over points divided by
+``MatchSpec.points_per_dof`` (how many bins one independent observation spans). That is the
+tempering that keeps the posterior calibrated instead of certain; it is measured on the zoo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import gammaln
+
+from harness.recognition.match import ModelIndex, _apply, _invariant_hits, _shortlist, _two_point_transform
+from harness.recognition.signature import Signature
+from harness.spec import MatchSpec
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One model's best placement for one grasp, and how the points sit there."""
+
+    name: str
+    row: int  # the index row (a model and its mirror are two rows)
+    rotation: float  # model point = R(rotation) @ signature point + translation (as ``Candidate``)
+    translation: np.ndarray
+    z1: np.ndarray  # standardised residuals of curve1's points (distance / scale)
+    z2: np.ndarray
+    log_likelihood: float  # tempered, see the module note
+    fit_rms_mm: float
+
+    @property
+    def mirrored(self) -> bool:
+        return self.row % 2 == 1
+
+
+def student_t_logpdf(z: np.ndarray, nu: float) -> np.ndarray:
+    """log density of the standard Student-t with ``nu`` degrees of freedom."""
+    return (gammaln((nu + 1) / 2) - gammaln(nu / 2) - 0.5 * np.log(nu * np.pi)
+            - (nu + 1) / 2 * np.log1p(z * z / nu))
+
+
+def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> float:
+    """Sum of the points' t log-densities (of distance / scale), divided by ``points_per_dof``."""
+    return float(np.sum(student_t_logpdf(z, spec.t_dof)) / spec.points_per_dof)
+
+
+def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
+                    spec: MatchSpec) -> dict[str, Placement]:
+    """Per model name, its highest-likelihood placement among the invariant index's candidates."""
+    if not index.contours:
+        return {}
+    hits = _invariant_hits(sig, index, spec)
+    wide = _wide(spec)
+    points = np.vstack([sig.curve1, sig.curve2])
+    sigma = np.concatenate(scales)
+    best: dict[str, Placement] = {}
+    for row, i, j in _shortlist(hits, wide, index.names):
+        contour = index.contours[row]
+        start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
+        rotation, translation, dist = _robust_icp(points, sigma, contour, index._trees[row], *start, spec)
+        z = dist / sigma
+        loglik = tempered_log_likelihood(z, spec)
+        name = index.names[row]
+        if name not in best or loglik > best[name].log_likelihood:
+            n1 = len(sig.curve1)
+            best[name] = Placement(name, row, rotation, translation, z[:n1], z[n1:], loglik,
+                                   float(np.sqrt(np.mean(dist ** 2))))
+    return best
+
+
+def _wide(spec: MatchSpec) -> MatchSpec:
+    """The shortlist the probabilistic matcher scores: more models and placements than the
+    paper's (the likelihood, not the invariant error, should choose among near ties)."""
+    from dataclasses import replace
+
+    return replace(spec, shortlist_models=spec.prob_shortlist_models, shortlist_margin_mm=spec.prob_shortlist_margin_mm,
+                   placements_per_model=spec.prob_placements_per_model)
+
+
+def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of each point to the closed polyline ``contour`` and the foot of it there,
+    looking at the two segments beside the nearest vertex."""
+    n = len(contour)
+    nearest = tree.query(points)[1]
+    best_d = np.full(len(points), np.inf)
+    best_foot = np.zeros_like(points)
+    for step in (-1, 1):
+        a, b = contour[nearest], contour[(nearest + step) % n]
+        ab = b - a
+        t = np.clip(np.sum((points - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0.0, 1.0)
+        foot = a + t[:, None] * ab
+        d = np.linalg.norm(points - foot, axis=1)
+        closer = d < best_d
+        best_d[closer], best_foot[closer] = d[closer], foot[closer]
+    return best_d, best_foot
+
+
+def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: MatchSpec, iterations: int = 10):
+    """Student-t-weighted point-to-contour ICP (closed-form weighted 2-D Procrustes per step)."""
+    nu = spec.t_dof
+    for _ in range(iterations):
+        placed = _apply(points, rotation, translation)
+        dist, feet = distance_to_contour(placed, contour, tree)
+        z = dist / sigma
+        w = (nu + 1) / (nu + z * z) / sigma ** 2
+        w = w / w.sum()
+        pc, tc = w @ points, w @ feet
+        h = (points - pc).T @ ((feet - tc) * w[:, None])
+        new_rotation = float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
+        c, s = np.cos(new_rotation), np.sin(new_rotation)
+        new_translation = tc - np.array([c * pc[0] - s * pc[1], s * pc[0] + c * pc[1]])
+        settled = abs(new_rotation - rotation) < 1e-5 and np.linalg.norm(new_translation - translation) < 1e-4
+        rotation, translation = new_rotation, new_translation
+        if settled:
+            break
+    dist, _ = distance_to_contour(_apply(points, rotation, translation), contour, tree)
+    return rotation, translation, dist

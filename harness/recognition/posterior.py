@@ -1,0 +1,100 @@
+"""A posterior over the enrolled models and an explicit ``unknown``, from one grasp or several.
+
+Evidence of one grasp (``GraspEvidence``): each model's best placement and its tempered
+log-likelihood (``likelihood``), and the log-likelihood of ``unknown``: the points as if every
+one sat ``unknown_z`` scales off (a shape we do not have, fitted by the nearest one we do, leaves
+residuals of about that size). Fusing grasps sums each hypothesis' log-likelihoods: every grasp
+has its own placement, the object is the same. A model the invariant index did not place in a
+grasp is given the unknown's log-likelihood minus ``missing_penalty`` there: the filter is
+strict, and one grasp's noise should not veto the model, but it is evidence against.
+
+Priors: ``prior_unknown`` for unknown, the rest shared evenly by every enrolled model (so a
+larger catalogue asks more of a model's fit before it beats unknown). A model that fails the
+novelty test in any grasp (``novelty``) is not the object: its posterior mass goes to unknown.
+
+The decision: ``recognized`` is the most probable model when its posterior reaches
+``confidence``; else None, with the candidates still ranked. ``confidence`` is the posterior of
+the answer (of unknown when the answer is None).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harness.recognition.likelihood import Placement, student_t_logpdf
+from harness.recognition.novelty import is_novel, novelty_statistic
+from harness.spec import MatchSpec
+
+UNKNOWN = "unknown"
+
+
+@dataclass(frozen=True)
+class GraspEvidence:
+    placements: dict[str, Placement]
+    unknown_log_likelihood: float
+    points: int
+
+
+@dataclass(frozen=True)
+class Posterior:
+    recognized: str | None
+    confidence: float  # posterior of the answer (of unknown when recognized is None)
+    probabilities: dict[str, float]  # every placed model and "unknown", most probable first
+    novel: frozenset[str] = field(default_factory=frozenset)  # models that failed the novelty test
+    novelty: dict[str, float] = field(default_factory=dict)  # each model's worst statistic over grasps
+    grasps: int = 1
+
+    @property
+    def top(self) -> tuple[str, float]:
+        """The most probable hypothesis (a model or unknown) and its probability."""
+        name = next(iter(self.probabilities))
+        return name, self.probabilities[name]
+
+    def top_k(self, k: int = 10) -> dict[str, float]:
+        """The ``k`` most probable models plus unknown, rounded for reports."""
+        models = [(n, p) for n, p in self.probabilities.items() if n != UNKNOWN][:k]
+        return {**{n: round(p, 4) for n, p in models}, UNKNOWN: round(self.probabilities.get(UNKNOWN, 0.0), 4)}
+
+
+def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec) -> GraspEvidence:
+    unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
+    return GraspEvidence(placements, unknown, points)
+
+
+def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -> Posterior:
+    """The posterior after every grasp in ``evidence`` (grasps that ended ok)."""
+    names = sorted({n for e in evidence for n in e.placements})
+    log_prior_model = np.log((1.0 - spec.prior_unknown) / max(models_enrolled, 1))
+    scores = {UNKNOWN: np.log(spec.prior_unknown) + sum(e.unknown_log_likelihood for e in evidence)}
+    novel, worst = set(), {}
+    for name in names:
+        total = log_prior_model
+        for e in evidence:
+            placed = e.placements.get(name)
+            if placed is None:
+                total += e.unknown_log_likelihood - spec.missing_penalty
+                continue
+            total += placed.log_likelihood
+            worst[name] = max(worst.get(name, 0.0), novelty_statistic(placed.z1, placed.z2, spec))
+            if is_novel(placed.z1, placed.z2, spec):
+                novel.add(name)
+        scores[name] = total
+    probabilities = _normalise(scores)
+    for name in novel:
+        probabilities[UNKNOWN] += probabilities[name]
+        probabilities[name] = 0.0
+    ranked = dict(sorted(probabilities.items(), key=lambda kv: (-kv[1], kv[0])))
+    best = next((n for n in ranked if n != UNKNOWN), None)
+    recognized = best if best is not None and ranked[best] >= spec.confidence else None
+    confidence = ranked[recognized] if recognized is not None else ranked[UNKNOWN]
+    return Posterior(recognized, float(confidence), ranked, frozenset(novel), worst, len(evidence))
+
+
+def _normalise(log_scores: dict[str, float]) -> dict[str, float]:
+    names = list(log_scores)
+    values = np.array([log_scores[n] for n in names])
+    p = np.exp(values - values.max())
+    p /= p.sum()
+    return {n: float(v) for n, v in zip(names, p)}

@@ -1,0 +1,187 @@
+"""Measuring recognition on the shape zoo: build the trials once, then score matchers offline.
+
+``python -m harness.zoo_bench build --db zoo.sqlite --seeds 2 --grasps 3 --workers 2`` enrols the
+zoo's enrolled shapes (``objects_db/zoo``) in a fresh database and runs every zoo shape (the
+unknowns too) x seeds x grasps as episodes of stored trials (the nightly's executors; no
+recognition, that is the offline part). ``--only cylinder,ellipse,object-1`` restricts the shapes
+(Table II seeds 1-20: ``--only ... --seeds 20 --grasps 1``).
+
+``python -m harness.zoo_bench evaluate --db zoo.sqlite --matcher probabilistic --grasps 3`` re-runs
+reconstruction and matching of every stored episode (no physics) with the fusion of its first
+1..N ok grasps, and prints the table the issue asks for as JSON: top-1 on ok trials of enrolled
+shapes, unknowns rejected, knowns wrongly unknown, the calibration gap, ECE and the reliability
+bins. ``--enrolled table2`` scores against the Table II models only. After a physics change,
+rebuild and evaluate again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from datetime import datetime, timezone
+
+import numpy as np
+
+from harness.catalog import add_model, all_contours, model_names
+from harness.db import open_db
+from harness.episode import grasp_seed, grasp_spec, new_episode
+from harness.nightly.executors import execute
+from harness.nightly.jobs import TrialJob
+from harness.recognition import probabilistic
+from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
+from harness.recognition.match import ModelIndex, match
+from harness.recognition.posterior import UNKNOWN
+from harness.recognition.signature import signature
+from harness.recognition.uncertainty import point_scales
+from harness.recognition.zoo import load_zoo
+from harness.recognize import MIN_STEPS
+from harness.session import resolve_spec
+from harness.spec import MatchSpec
+from harness.store import load_trial, save_trial
+
+TABLE_II = ("cylinder", "ellipse", "object-1")
+
+
+def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] | None = None,
+          first_seed: int = 1) -> dict:
+    db = open_db(db_path)
+    zoo = [(m, e) for m, e in load_zoo() if not only or m.name in only]
+    for model, enrolled in zoo:
+        if enrolled and model.name not in model_names(db):
+            add_model(db, model)
+    spec = resolve_spec(None)
+    jobs, links = [], {}
+    for model, _ in zoo:
+        for seed in range(first_seed, first_seed + seeds):
+            episode = new_episode(db, model.name, "sim", seed, grasps)
+            for k in range(grasps):
+                job = TrialJob(len(jobs), model, grasp_seed(seed, k), "default", grasp_spec(spec, seed, k))
+                links[job.index] = (episode, k)
+                jobs.append(job)
+    statuses: dict[str, int] = {}
+    started = datetime.now(timezone.utc)
+    for n, (job, record) in enumerate(execute(jobs, "local", workers), start=1):
+        episode, k = links[job.index]
+        save_trial(db, record, job.model, episode=episode, grasp=k)
+        statuses[record.status] = statuses.get(record.status, 0) + 1
+        print(f"[{n}/{len(jobs)}] {job.model.name} seed {job.seed} grasp {k}: {record.status} {record.message}",
+              file=sys.stderr, flush=True)
+    return {"trials": len(jobs), "statuses": statuses,
+            "wall_s": round((datetime.now(timezone.utc) - started).total_seconds(), 1)}
+
+
+def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
+    """Per episode, the ok grasps in grasp order: (grasp, GraspEvidence, paper MatchResult)."""
+    from harness.recognize import _reconstruction, _sensor
+
+    out: dict[int, list] = {}
+    for row in db.query("select id, episode, grasp from trials where episode is not null and status = 'ok' "
+                        "and steps >= ? order by episode, grasp", [MIN_STEPS]):
+        trial = load_trial(db, row["id"])
+        recon, _ = _reconstruction(trial["steps"], spec.method)
+        sig = signature(recon)
+        grasp = probabilistic.evidence(sig, point_scales(recon, spec, _sensor(trial)), index, spec)
+        out.setdefault(row["episode"], []).append((row["grasp"], grasp, match(sig, index, spec)))
+    return out
+
+
+def episode_answer(grasps: list, max_grasps: int, index: ModelIndex, spec: MatchSpec, matcher: str):
+    """(answer or None, confidence of the answer, top hypothesis, its probability, grasps used)
+    of an episode's first ``max_grasps`` grasps, stopping once confident (as ``run_episode``)."""
+    usable = [g for g in grasps if g[0] < max_grasps]
+    if not usable:
+        return None
+    if matcher == "paper":
+        found = usable[0][2] if usable[0][0] == 0 else None
+        return None if found is None else (found.recognized, None, found.recognized or UNKNOWN, None, 1)
+    for k in range(1, len(usable) + 1):
+        posterior = probabilistic.decide([g[1] for g in usable[:k]], index, spec)
+        if posterior.confidence >= spec.confidence:
+            break
+    top, p = posterior.top
+    return posterior.recognized, posterior.confidence, top, p, k
+
+
+def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: int, enrolled: tuple[str, ...] | None = None) -> dict:
+    """The issue's table for every stored episode, against the database's models (or ``enrolled``)."""
+    db = open_db(db_path)
+    contours = {n: c for n, c in all_contours(db).items() if enrolled is None or n in enrolled}
+    index = ModelIndex.build(contours, spec.spacing_mm)
+    evidence = trial_evidence(db, spec, index)
+    objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
+    rows = []
+    for episode, grasps in sorted(evidence.items()):
+        answer = episode_answer(grasps, max_grasps, index, spec, spec.matcher)
+        if answer is not None:
+            rows.append((objects[episode], objects[episode] in contours, *answer))
+    return {"matcher": spec.matcher, "max_grasps": max_grasps, "models": len(contours),
+            "episodes": len(objects), **score_rows(rows)}
+
+
+def score_rows(rows: list[tuple]) -> dict:
+    """rows: (object, enrolled, answer, confidence, top, top probability, grasps used)."""
+    known = [r for r in rows if r[1]]
+    unknown = [r for r in rows if not r[1]]
+    right = lambda r: r[2] == r[0] if r[1] else r[2] is None  # noqa: E731
+    out = {
+        "ok_known": len(known), "top1": sum(r[2] == r[0] for r in known),
+        "known_wrongly_unknown": sum(r[2] is None for r in known),
+        "known_wrong_model": sum(r[2] is not None and r[2] != r[0] for r in known),
+        "ok_unknown": len(unknown), "unknown_rejected": sum(r[2] is None for r in unknown),
+        "mean_grasps_used": round(float(np.mean([r[6] for r in rows])), 3) if rows else None,
+        "mistakes": [f"{r[0]} -> {r[2] or UNKNOWN} ({'' if r[3] is None else round(r[3], 3)}; top {r[4]} "
+                     f"{'' if r[5] is None else round(r[5], 3)})" for r in rows if not right(r)],
+    }
+    out["top1_rate"] = round(out["top1"] / max(len(known), 1), 4)
+    out["unknown_rejected_rate"] = round(out["unknown_rejected"] / max(len(unknown), 1), 4)
+    out["known_wrongly_unknown_rate"] = round(out["known_wrongly_unknown"] / max(len(known), 1), 4)
+    if rows and rows[0][5] is not None:
+        top_right = [r[4] == (r[0] if r[1] else UNKNOWN) for r in rows]
+        confidence = [r[5] for r in rows]
+        out["calibration"] = {"gap": round(calibration_gap(confidence, top_right), 4),
+                              "ece": round(expected_calibration_error(confidence, top_right), 4),
+                              "mean_confidence": round(float(np.mean(confidence)), 4),
+                              "share_right": round(float(np.mean(top_right)), 4),
+                              "bins": [b.to_dict() for b in reliability(confidence, top_right) if b.count]}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m harness.zoo_bench", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("build")
+    b.add_argument("--db", required=True)
+    b.add_argument("--seeds", type=int, default=2)
+    b.add_argument("--first-seed", type=int, default=1)
+    b.add_argument("--grasps", type=int, default=3)
+    b.add_argument("--workers", type=int, default=2)
+    b.add_argument("--only", default=None, help="comma-separated shape names")
+    e = sub.add_parser("evaluate")
+    e.add_argument("--db", required=True)
+    e.add_argument("--matcher", default=None)
+    e.add_argument("--grasps", type=int, default=3)
+    e.add_argument("--enrolled", choices=["zoo", "table2"], default="zoo")
+    e.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   help="a match spec value, e.g. confidence=0.9")
+    args = parser.parse_args(argv)
+    if args.command == "build":
+        only = args.only.split(",") if args.only else None
+        out = build(args.db, args.seeds, args.grasps, args.workers, only, args.first_seed)
+    else:
+        spec = resolve_spec(None).match
+        overrides = {}
+        for item in args.settings:
+            key, _, raw = item.partition("=")
+            current = getattr(spec, key)
+            overrides[key] = type(current)(raw) if not isinstance(current, str) else raw
+        spec = replace(spec, **overrides, **({"matcher": args.matcher} if args.matcher else {}))
+        spec.validate()
+        out = evaluate_db(args.db, spec, args.grasps, TABLE_II if args.enrolled == "table2" else None)
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
