@@ -14,7 +14,7 @@ import pytest
 from harness.report import ReportData, TrialRow, summarise, write_report
 from harness.report.sample import sample_data
 
-FIGURE_KEYS = {"accuracy", "confusion", "error_by_object", "error_by_method"}
+FIGURE_KEYS = {"accuracy", "confusion", "error_by_object", "error_by_method", "reliability", "grasps"}
 
 
 @pytest.fixture(scope="module")

@@ -169,3 +169,25 @@ def test_an_object_that_is_not_enrolled_is_right_only_as_unknown():
     data = ReportData(title="t", created="now", trials=[row(1, None), row(2, None), row(3, "cylinder")])
     block = summarise(data)["objects"]["circle50"]
     assert block["correct"] == 2 and block["accuracy"] == pytest.approx(2 / 3)
+
+
+def test_the_open_set_figures_and_the_calibration_of_the_confidence():
+    import dataclasses
+
+    def rated(id, obj, recognized, confidence, enrolled=True, grasps=1, status="ok"):
+        return dataclasses.replace(row(id, obj, recognized, 0.3, status=status), confidence=confidence,
+                                   enrolled=enrolled, grasps=grasps)
+
+    rows = [rated(1, "cylinder", "cylinder", 0.95), rated(2, "cylinder", None, 0.15),
+            rated(3, "ellipse", "ellipse", 0.95, grasps=3), rated(4, "blob", None, 0.95, enrolled=False),
+            rated(5, "blob", "ellipse", 0.15, enrolled=False), rated(6, "blob", None, None, enrolled=False, status="dropped")]
+    rec = summarise(ReportData("t", "now", rows))["recognition"]
+    assert rec["known_ok"] == 3 and rec["known_accuracy"] == pytest.approx(2 / 3)
+    assert rec["unknown_ok"] == 2 and rec["unknown_recall"] == 0.5
+    assert rec["unknown_precision"] == 0.5  # of two 'unknown' answers, one was a known cylinder
+    assert rec["by_grasps"] == {"1": {"ok": 4, "correct": 2, "accuracy": 0.5}, "3": {"ok": 1, "correct": 1, "accuracy": 1.0}}
+    cal = rec["calibration"]
+    assert cal["rated"] == 5 and [b["count"] for b in cal["bins"]] == [2, 3]
+    # bins: 0.15 x2 both wrong (|0.15 - 0| each), 0.95 x3 all right (|0.95 - 1|)
+    assert cal["ece"] == pytest.approx((2 * 0.15 + 3 * 0.05) / 5)
+    assert cal["gap"] == pytest.approx(abs((2 * 0.15 + 3 * 0.95) / 5 - 3 / 5))

@@ -82,7 +82,8 @@ def _row(trial: dict, method: str, result: dict | None, enrolled: bool) -> Trial
         recognized=result["recognized"] if result else None, score=best.get("score"), r2=best.get("r2"),
         reconstruction_rms_mm=result["reconstruction_rms_mm"] if result else None, method=method,
         noise=trial.get("noise") or "default", wall_s=trial["wall_s"] or 0.0, hand_s=trial["hand_s"] or 0.0,
-        started=trial["started"], alpha_error_rms_deg=trial["alpha_error_rms_deg"], enrolled=enrolled)
+        started=trial["started"], alpha_error_rms_deg=trial["alpha_error_rms_deg"], enrolled=enrolled,
+        confidence=result.get("confidence") if result else None, grasps=(result.get("grasps") if result else None) or 1)
 
 
 def shape_figure(db: sqlite_utils.Database, trial_id: int, method: str = DEFAULT_METHOD) -> ShapeFigure | None:

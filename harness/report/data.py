@@ -84,6 +84,11 @@ class TrialRow:
     #: Whether the object is an enrolled model. One that is not (``harness trial --object-file``)
     #: is recognised correctly as 'unknown'.
     enrolled: bool = True
+    #: The probabilistic matcher's posterior of its answer (of unknown when it gave none); None
+    #: for the paper's matcher, whose score is not a probability.
+    confidence: float | None = None
+    #: How many grasps the result fused (an episode's last trial holds the fused result).
+    grasps: int = 1
 
     def __post_init__(self):
         if self.status not in STATUSES:
@@ -95,8 +100,9 @@ class TrialRow:
         recognized = None if self.recognized in (None, "", UNKNOWN) else str(self.recognized)
         values = {"id": int(self.id), "seed": int(self.seed), "recognized": recognized, "noise": str(self.noise),
                   "wall_s": float(self.wall_s), "hand_s": float(self.hand_s), "started": str(self.started),
+                  "grasps": int(self.grasps or 1),
                   **{k: _opt_float(getattr(self, k)) for k in ("score", "r2", "reconstruction_rms_mm",
-                                                                "alpha_error_rms_deg")}}
+                                                                "alpha_error_rms_deg", "confidence")}}
         for key, value in values.items():
             object.__setattr__(self, key, value)
 

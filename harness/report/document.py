@@ -26,7 +26,7 @@ def write_report(data: ReportData, out_dir) -> dict[str, Path]:
     """Write the report into ``out_dir`` (created if needed; files there are replaced).
 
     Returns the paths written, by key: ``summary``, ``report_md``, ``index_html``, ``accuracy``,
-    ``confusion``, ``error_by_object``, ``error_by_method``, and ``shape_<trial id>`` and
+    ``confusion``, ``error_by_object``, ``error_by_method``, ``reliability``, ``grasps``, and ``shape_<trial id>`` and
     ``alpha_<trial id>`` for each Fig. 9 picture and orientation track."""
     out = Path(out_dir)
     figures = out / FIGURES
@@ -38,6 +38,8 @@ def write_report(data: ReportData, out_dir) -> dict[str, Path]:
     paths["confusion"] = plots.plot(plots.confusion_figure, data, figures / "confusion.png")
     paths["error_by_object"] = plots.plot(plots.error_by_object_figure, data, figures / "error_by_object.png")
     paths["error_by_method"] = plots.plot(plots.error_by_method_figure, data, figures / "error_by_method.png")
+    paths["reliability"] = plots.plot(plots.reliability_figure, data, figures / "reliability.png")
+    paths["grasps"] = plots.plot(plots.grasps_figure, data, figures / "accuracy_by_grasps.png")
     for shape in data.shapes:
         paths[f"shape_{shape.trial_id}"] = plots.plot(plots.shape_figure, shape,
                                                       figures / f"shape_trial_{shape.trial_id}.png")
@@ -62,6 +64,11 @@ def report_blocks(data: ReportData, summary: dict, paths: dict[str, Path]) -> li
                                        "bars labelled correct/ok trials)."),
               Image(paths["confusion"], "Confusion matrix: true object (rows) against recognised model (columns), "
                                         "ok trials; colour is the fraction of the row."),
+              Bullets(tuple(_open_set(summary["recognition"]))),
+              Image(paths["reliability"], "Reliability diagram: share of answers right per bin of stated confidence "
+                                          "(bars; dots at the bin's mean confidence, counts above); calibrated "
+                                          "answers lie on the diagonal."),
+              Image(paths["grasps"], "Recognition accuracy against the number of grasps a result fused."),
               Heading("Reconstruction error"),
               Image(paths["error_by_object"], "RMS distance of the reconstructed boundary points to the true contour, "
                                               "per object; each point is a trial."),
@@ -103,6 +110,17 @@ def _headline(summary: dict) -> list[str]:
              f"worst trial {_mm(t['reconstruction_rms_max_mm'])} mm")
     time = f"Time: {t['wall_s']:.1f} s wall clock, {t['hand_s']:.1f} s of hand motion"
     return [accuracy, trials + (f"; not ok: {statuses}" if statuses else ""), error, time]
+
+
+def _open_set(rec: dict) -> list[str]:
+    cal = rec["calibration"]
+    lines = [f"Enrolled objects: {_pct(rec['known_accuracy'])} right over {rec['known_ok']} ok trials",
+             f"Unknown objects: recall {_pct(rec['unknown_recall'])} over {rec['unknown_ok']} ok trials, "
+             f"precision of 'unknown' {_pct(rec['unknown_precision'])}"]
+    if cal["rated"]:
+        lines.append(f"Calibration over {cal['rated']} answers with a confidence: ECE {cal['ece']:.3f}, "
+                     f"|mean confidence - share right| {cal['gap']:.3f}")
+    return lines
 
 
 def _object_table(data: ReportData, summary: dict) -> Table:

@@ -213,6 +213,55 @@ def alpha_figure(track: AlphaTrack) -> Figure:
     return fig
 
 
+def reliability_figure(data: ReportData) -> Figure:
+    """The reliability diagram: per confidence bin, the share of answers that were right,
+    against the diagonal a calibrated matcher follows; each bin's count is written on it."""
+    rec = summarise(data)["recognition"]["calibration"]
+    with style.styled():
+        fig = style.new_figure(4.8, 4.4)
+        ax = fig.add_subplot()
+        ece = "–" if rec["ece"] is None else f"{rec['ece']:.3f}"
+        _title(fig, ax, "Reliability of the stated confidence", f"ok trials with a confidence, ECE {ece}")
+        ax.plot([0, 1], [0, 1], color="#888888", linestyle="--", linewidth=1, label="calibrated")
+        if not rec["bins"]:
+            style.no_data(ax, "no confidence stated (paper matcher)")
+        for b in rec["bins"]:
+            ax.bar((b["low"] + b["high"]) / 2, b["share_right"], width=(b["high"] - b["low"]) * 0.9,
+                   color="#4c72b0", alpha=0.8, zorder=2)
+            ax.plot(b["mean_confidence"], b["share_right"], "o", color="black", markersize=4, zorder=3)
+            ax.text((b["low"] + b["high"]) / 2, min(b["share_right"] + 0.02, 1.02), str(b["count"]), ha="center",
+                    va="bottom", fontsize=8)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1.1)
+        ax.set_xlabel("Stated confidence")
+        ax.set_ylabel("Share right")
+    return fig
+
+
+def grasps_figure(data: ReportData) -> Figure:
+    """Accuracy (%) against the number of grasps a result fused, each point labelled
+    correct/ok."""
+    by_grasps = summarise(data)["recognition"]["by_grasps"]
+    with style.styled():
+        fig = style.new_figure(4.8, 3.8)
+        ax = fig.add_subplot()
+        _title(fig, ax, "Accuracy against grasps", "ok trials; an episode's fused result counts once")
+        if not by_grasps:
+            style.no_data(ax)
+            return fig
+        n = [int(k) for k in by_grasps]
+        acc = [100 * v["accuracy"] for v in by_grasps.values()]
+        ax.plot(n, acc, "o-", color="#4c72b0", zorder=2)
+        for x, y, v in zip(n, acc, by_grasps.values()):
+            ax.text(x, y + 2, f"{v['correct']}/{v['ok']}", ha="center", va="bottom", fontsize=9)
+        ax.set_xticks(n)
+        ax.set_xlim(min(n) - 0.5, max(n) + 0.5)
+        ax.set_ylim(0, 112)
+        ax.set_xlabel("Grasps fused")
+        ax.set_ylabel("Recognition accuracy (%)")
+    return fig
+
+
 def plot(figure: Callable[[Any], Figure], value, path) -> Path:
     """Draw ``figure(value)`` (one of the ``*_figure`` functions) and write it to ``path`` as PNG."""
     return style.save(figure(value), path)

@@ -8,7 +8,10 @@
   ``methods[m]`` with the same figures for each reconstruction method present;
 * ``totals``: the same pooled over all objects, the noise levels run, and the wall and hand
   time spent;
-* ``confusion``: true object x recognised counts over ok trials, 'unknown' the last column.
+* ``confusion``: true object x recognised counts over ok trials, 'unknown' the last column;
+* ``recognition``: accuracy on enrolled objects, unknown precision and recall, accuracy by the
+  number of grasps fused, and the calibration of the probabilistic matcher's confidence
+  (reliability bins, expected calibration error, gap).
 
 Only ok trials count towards accuracy and error: a dropped or aborted trial covered a different
 stretch of boundary (or none), so its numbers say little about recognition. The not-ok ones are
@@ -26,6 +29,7 @@ from dataclasses import asdict, dataclass
 from statistics import median
 
 from harness.errors import ConfigError
+from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.report.data import DEFAULT_METHOD, METHODS, STATUSES, UNKNOWN, ReportData, TrialRow
 
 SCHEMA = 1
@@ -61,7 +65,43 @@ def summarise(data: ReportData, method: str | None = None) -> dict:
     true, recognised, counts = confusion(data.trials, method)
     return {"schema": SCHEMA, "title": data.title, "created": data.created, "method": method,
             "objects": objects, "totals": totals,
-            "confusion": {"true": true, "recognised": recognised, "counts": counts}}
+            "confusion": {"true": true, "recognised": recognised, "counts": counts},
+            "recognition": recognition_summary(primary)}
+
+
+def recognition_summary(rows: list[TrialRow]) -> dict:
+    """Open-set figures over ok trials: accuracy on enrolled objects, unknown precision and
+    recall, accuracy by grasps fused, and the calibration of the stated confidence (reliability
+    bins, ECE, gap) over the results that have one."""
+    ok = [r for r in rows if r.ok]
+    known, novel = [r for r in ok if r.enrolled], [r for r in ok if not r.enrolled]
+    said_unknown = [r for r in ok if r.recognized is None]
+    rated = [r for r in ok if r.confidence is not None]
+    confidence, right = [r.confidence for r in rated], [r.correct for r in rated]
+    by_grasps = {}
+    for n in sorted({r.grasps for r in ok}):
+        group = [r for r in ok if r.grasps == n]
+        by_grasps[str(n)] = {"ok": len(group), "correct": sum(r.correct for r in group),
+                             "accuracy": _round(sum(r.correct for r in group) / len(group))}
+    return {
+        "known_ok": len(known), "known_accuracy": _ratio(sum(r.correct for r in known), len(known)),
+        "unknown_ok": len(novel),
+        "unknown_precision": _ratio(sum(not r.enrolled for r in said_unknown), len(said_unknown)),
+        "unknown_recall": _ratio(sum(r.recognized is None for r in novel), len(novel)),
+        "by_grasps": by_grasps,
+        "calibration": {"rated": len(rated), "ece": _opt_round(expected_calibration_error(confidence, right)),
+                        "gap": _opt_round(calibration_gap(confidence, right)),
+                        "mean_confidence": _opt_round(sum(confidence) / len(confidence)) if rated else None,
+                        "bins": [b.to_dict() for b in reliability(confidence, right) if b.count]},
+    }
+
+
+def _ratio(part: int, whole: int) -> float | None:
+    return _round(part / whole) if whole else None
+
+
+def _opt_round(value: float | None) -> float | None:
+    return None if value is None else _round(value)
 
 
 def confusion(trials, method: str) -> tuple[list[str], list[str], list[list[int]]]:

@@ -1,0 +1,144 @@
+"""The probabilistic matcher on synthetic point sets: a placed model is recovered with a high
+posterior, a novel shape is unknown, near ties give low confidence, grasps fuse; the novelty
+statistic, the calibration figures and the episode's grasp specs."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from test_match import _reconstruction
+
+from harness.episode import grasp_seed, grasp_spec
+from harness.recognition import probabilistic, shapes
+from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
+from harness.recognition.likelihood import distance_to_contour
+from harness.recognition.match import ModelIndex
+from harness.recognition.novelty import is_novel, window_statistic
+from harness.recognition.posterior import UNKNOWN
+from harness.recognition.signature import signature
+from harness.recognition.uncertainty import localisation_mm, point_scales
+from harness.spec import MatchSpec, SensorSpec, TrialSpec
+
+SPEC = MatchSpec()
+
+
+def _shape(kind, **params):
+    return shapes.build_shape(kind, params)[0].points
+
+
+def _posterior(index, contour, seed=0, noise=0.15, spans=((160, 35), (-20, 35)), turn=25.0):
+    recon = _reconstruction(contour, spans=spans, noise=noise, seed=seed, turn_deg=turn, shift=(3.0, -2.0))
+    grasp = probabilistic.evidence(signature(recon), point_scales(recon, SPEC), index, SPEC)
+    return probabilistic.decide([grasp], index, SPEC), grasp
+
+
+@pytest.fixture(scope="module")
+def catalogue():
+    models = {"cylinder": _shape("cylinder"), "ellipse": _shape("ellipse"), "object-1": _shape("object-1"),
+              "rrect": _shape("rounded-rect", w=70, h=45, r=10), "hexagon": _shape("polygon", n=6, r=40, fillet=6),
+              "bean": _shape("bean")}
+    return models, ModelIndex.build(models)
+
+
+@pytest.mark.parametrize("name", ["cylinder", "ellipse", "object-1", "rrect", "hexagon", "bean"])
+def test_a_placed_model_with_noise_is_recovered_with_a_high_posterior(catalogue, name):
+    models, index = catalogue
+    posterior, _ = _posterior(index, models[name], seed=3)
+    assert posterior.recognized == name
+    assert posterior.confidence >= SPEC.confidence
+    assert posterior.top == (name, posterior.probabilities[name])
+
+
+def test_a_novel_shape_is_unknown_with_its_candidates_still_listed(catalogue):
+    _, index = catalogue
+    squircle = _shape("rounded-rect", w=60, h=60, r=6)  # not enrolled; a flat with corners
+    posterior, grasp = _posterior(index, squircle, spans=((120, 60), (-60, 60)))
+    assert posterior.recognized is None
+    assert posterior.top[0] == UNKNOWN and posterior.confidence == posterior.probabilities[UNKNOWN]
+    assert grasp.placements  # the index still placed some models: they are ranked, not recognised
+
+
+def test_a_near_tie_gives_low_confidence_and_no_answer():
+    models = {"a": _shape("ellipse", a=30.0, b=20.0), "b": _shape("ellipse", a=30.05, b=20.0)}
+    index = ModelIndex.build(models)
+    posterior, _ = _posterior(index, models["a"], noise=0.2)
+    assert posterior.recognized is None
+    assert max(posterior.probabilities["a"], posterior.probabilities["b"]) < SPEC.confidence
+    assert posterior.probabilities["a"] + posterior.probabilities["b"] > 0.5  # an ellipse, which is unclear
+
+
+def test_fusing_grasps_sums_the_evidence(catalogue):
+    models, index = catalogue
+    one, first = _posterior(index, models["ellipse"], seed=1, noise=0.3)
+    _, second = _posterior(index, models["ellipse"], seed=2, noise=0.3, spans=((60, 35), (240, 35)), turn=-40.0)
+    both = probabilistic.decide([first, second], index, SPEC)
+    assert both.grasps == 2
+    assert both.probabilities["ellipse"] >= one.probabilities["ellipse"]
+    log_odds = lambda p: np.log(p["ellipse"]) - np.log(max(p[UNKNOWN], 1e-300))  # noqa: E731
+    assert log_odds(both.probabilities) > log_odds(one.probabilities)
+
+
+def test_a_model_that_fails_the_novelty_test_passes_its_mass_to_unknown(catalogue):
+    models, index = catalogue
+    strict = dataclasses.replace(SPEC, novelty_max=1e-6)
+    recon = _reconstruction(models["cylinder"], noise=0.15, seed=4)
+    grasp = probabilistic.evidence(signature(recon), point_scales(recon, strict), index, strict)
+    posterior = probabilistic.decide([grasp], index, strict)
+    assert posterior.recognized is None and "cylinder" in posterior.novel
+    assert posterior.probabilities["cylinder"] == 0.0 and posterior.top == (UNKNOWN, posterior.probabilities[UNKNOWN])
+
+
+def test_the_top_k_posterior_lists_at_most_k_models_and_unknown(catalogue):
+    models, index = catalogue
+    posterior, _ = _posterior(index, models["bean"])
+    top = posterior.top_k(2)
+    assert len(top) <= 3 and UNKNOWN in top and abs(sum(posterior.probabilities.values()) - 1.0) < 1e-9
+
+
+def test_the_window_statistic_finds_a_local_misfit_that_a_mean_would_dilute():
+    spec = dataclasses.replace(SPEC, novelty_window_mm=5.0)
+    quiet = np.full(200, 0.8)
+    bump = quiet.copy()
+    bump[100:110] = 3.0  # 5 mm where the model has no such shape
+    assert window_statistic(quiet, spec) == pytest.approx(0.64)
+    assert window_statistic(bump, spec) == pytest.approx(9.0)
+    assert np.mean(bump ** 2) < 1.2  # the global mean hardly moves
+    assert is_novel(bump, quiet, spec) and not is_novel(quiet, quiet, spec)
+    one_outlier = quiet.copy()
+    one_outlier[50] = 40.0  # a single wild point is capped
+    assert not is_novel(one_outlier, quiet, spec)
+
+
+def test_distance_to_contour_measures_to_the_segments_not_the_vertices():
+    square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    from scipy.spatial import cKDTree
+
+    d, foot = distance_to_contour(np.array([[5.0, 1.0], [12.0, 5.0]]), square, cKDTree(square))
+    assert d == pytest.approx([1.0, 2.0])
+    assert foot == pytest.approx(np.array([[5.0, 0.0], [10.0, 5.0]]))
+
+
+def test_the_sensor_noise_widens_the_localisation_scale():
+    quiet = localisation_mm(SensorSpec(noise_counts=0.0, dead_cell_fraction=0.0))
+    default = localisation_mm(SensorSpec())
+    high = localisation_mm(SensorSpec(noise_counts=10.0, dead_cell_fraction=0.01))
+    assert quiet == 0.0 < default < high
+
+
+def test_reliability_bins_and_the_expected_calibration_error():
+    confidence = [0.95, 0.95, 0.15, 0.15]
+    right = [True, True, False, True]
+    bins = reliability(confidence, right, bins=10)
+    assert [b.count for b in bins if b.count] == [2, 2]
+    assert bins[1].share_right == 0.5 and bins[9].share_right == 1.0
+    assert expected_calibration_error(confidence, right) == pytest.approx(0.5 * 0.05 + 0.5 * 0.35)
+    assert calibration_gap(confidence, right) == pytest.approx(abs(0.55 - 0.75))
+
+
+def test_grasp_specs_turn_the_object_and_are_reproducible():
+    spec = TrialSpec()
+    assert grasp_spec(spec, 5, 0) is spec and grasp_seed(5, 0) == 5
+    turned = grasp_spec(spec, 5, 1)
+    assert turned == grasp_spec(spec, 5, 1) and grasp_seed(5, 1) != grasp_seed(5, 2)
+    assert 150.0 <= turned.placement.orientation_deg <= 210.0
+    assert grasp_spec(spec, 6, 1).placement.orientation_deg != turned.placement.orientation_deg
