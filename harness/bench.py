@@ -95,35 +95,51 @@ def random_models(count: int, seed: int = 0) -> dict[str, np.ndarray]:
     return models
 
 
-def bench_match(repeats: int = 5) -> dict[str, float]:
-    """Median query time of matching a trial's signature against 10, 100 and 1,000 models."""
+def bench_match(repeats: int = 5, counts: tuple[int, ...] = (10, 100, 1000, 10000)) -> dict[str, float]:
+    """Median query time of recognising a trial's reconstruction against 10 to 10,000 models:
+    ``match_N_models_ms`` by the default matcher (signature, per-point scales, placements and
+    posterior), ``match_paper_N_models_ms`` by the paper's."""
+    from dataclasses import replace
+
+    from harness.recognition import probabilistic
     from harness.recognition.match import ModelIndex, match
     from harness.recognition.reconstruct import TrialSteps, reconstruct
     from harness.recognition.signature import signature
+    from harness.recognize import grasp_evidence
     from harness.sim.hand import SimHand
     from harness.trial import run_trial
 
     spec = TrialSpec()
-    signatures = []
+    recons = []
     for name in ("cylinder", "ellipse", "object-1"):
         with SimHand(spec, seed=1) as hand:
             record = run_trial(hand, find_builtin(name), spec, 1)
-        signatures.append(signature(reconstruct(TrialSteps.from_steps(record.steps), spec.match.method)))
-    catalogue = random_models(1000)
+        steps = TrialSteps.from_steps(record.steps)
+        recons.append((reconstruct(steps, spec.match.method), steps))
+
+    def probabilistic_query(recon, index):
+        grasp = grasp_evidence(*recon, signature(recon[0]), index, spec.match, spec.sensor)
+        return probabilistic.decide([grasp], index, spec.match)
+
+    paper = replace(spec.match, matcher="paper")
+    queries = {"probabilistic": probabilistic_query, "paper": lambda recon, index: match(signature(recon[0]), index, paper)}
+    catalogue = random_models(max(counts))
     out: dict[str, float] = {}
-    for count in (10, 100, 1000):
+    for count in counts:
         subset = dict(list(catalogue.items())[:count])
         start = time.perf_counter()
         index = ModelIndex.build(subset, spec.match.spacing_mm)
-        build = time.perf_counter() - start
-        times = []
-        for sig in signatures:
-            for _ in range(repeats):
-                start = time.perf_counter()
-                match(sig, index, spec.match)
-                times.append(time.perf_counter() - start)
-        out[f"match_{count}_models_ms"] = round(1000 * float(np.median(times)), 2)
-        out[f"index_{count}_models_build_s"] = round(build, 3)
+        out[f"index_{count}_models_build_s"] = round(time.perf_counter() - start, 3)
+        for matcher, query in queries.items():
+            times = []
+            for recon in recons:
+                for _ in range(repeats):
+                    start = time.perf_counter()
+                    query(recon, index)
+                    times.append(time.perf_counter() - start)
+            key = f"match_{count}_models_ms" if matcher == spec.match.matcher else f"match_{matcher}_{count}_models_ms"
+            out[key] = round(1000 * float(np.median(times)), 2)
+        del index
     return out
 
 

@@ -21,36 +21,63 @@ from typing import Any, Callable
 import numpy as np
 import sqlite_utils
 
-from harness.errors import ConfigError
+from harness.errors import ConfigError, ObjectError
 from harness.recognize import recognize_episode
 from harness.runner import TrialInterrupted, TrialOutcome, run_and_store, store_outcome
 from harness.session import open_hand
 from harness.spec import TrialSpec
-from harness.trial import StepRecord, run_trial
+from harness.trial import StepRecord, TrialRecord, run_trial
 
 #: Grasp k of an episode of seed s runs with seed s + k * GRASP_SEED_STRIDE (its own sensor
 #: noise and placement jitter), so any grasp can be rerun alone with ``harness trial --seed``.
 GRASP_SEED_STRIDE = 1000
-#: How far a re-presented object's orientation spreads about its turn (degrees).
-REPRESENT_SPREAD_DEG = 30.0
+#: The turns (degrees, from the first grasp's orientation) an experimenter tries when presenting
+#: grasp k again, in order: the first that fits the preshape is used. A quarter turn shows the
+#: fingers two sides they have not felt (half a turn would show a symmetric object's same ones);
+#: the third grasp takes the diagonals. The presentation's own seeded jitter spreads each.
+PRESENTATIONS: tuple[tuple[float, ...], ...] = (
+    (0.0,),
+    (90.0, 60.0, 120.0, 45.0, 135.0, 30.0, 150.0, 0.0),
+    (45.0, 135.0, 30.0, 150.0, 60.0, 120.0, 0.0),
+)
+
+
+def presentations(grasp: int) -> tuple[float, ...]:
+    """The turns tried for grasp ``grasp`` (later grasps repeat the pattern shifted by 180 deg)."""
+    if grasp < len(PRESENTATIONS):
+        return PRESENTATIONS[grasp]
+    return tuple((t + 180.0) % 360.0 for t in PRESENTATIONS[1 + (grasp - 1) % (len(PRESENTATIONS) - 1)])
 
 
 def grasp_seed(seed: int, grasp: int) -> int:
     return seed + grasp * GRASP_SEED_STRIDE
 
 
-def grasp_spec(spec: TrialSpec, seed: int, grasp: int) -> TrialSpec:
-    """The spec of grasp ``grasp``: grasp 0 unchanged; later ones turn the presented object over
-    (odd grasps by 180 deg, so the fingers feel the other two sides; even ones back) plus an
-    angle drawn from (seed, grasp) within +-``REPRESENT_SPREAD_DEG``. Not a uniform turn: an
-    elongated object presented across its length does not fit the preshape (an experimenter
-    presents it the way it fits, as the first grasp did)."""
+def grasp_spec(spec: TrialSpec, grasp: int, attempt: int = 0) -> TrialSpec:
+    """The spec of grasp ``grasp`` presented the ``attempt``-th way of ``presentations``; grasp 0
+    is the spec itself."""
     if grasp == 0:
         return spec
-    jitter = float(np.random.default_rng([seed, grasp]).uniform(-REPRESENT_SPREAD_DEG, REPRESENT_SPREAD_DEG))
-    turn = 180.0 * (grasp % 2) + jitter
+    turn = presentations(grasp)[attempt]
     placement = dataclasses.replace(spec.placement, orientation_deg=(spec.placement.orientation_deg + turn) % 360.0)
     return dataclasses.replace(spec, placement=placement)
+
+
+def run_grasp(backend: str, model, spec: TrialSpec, seed: int, grasp: int,
+              on_step: Callable[[StepRecord], None] | None = None, **options: Any) -> TrialRecord:
+    """Grasp ``grasp`` of an episode of ``seed``: presented each way of ``presentations`` until
+    one fits the preshape (the simulated experimenter refuses one that does not with an
+    ``ObjectError`` before anything moves; a person would turn the object further)."""
+    turns = presentations(grasp)
+    for attempt in range(len(turns)):
+        g_spec = grasp_spec(spec, grasp, attempt)
+        try:
+            with open_hand(backend, g_spec, grasp_seed(seed, grasp), **options) as hand:
+                return run_trial(hand, model, g_spec, grasp_seed(seed, grasp), on_step)
+        except ObjectError:
+            if attempt == len(turns) - 1:
+                raise
+    raise AssertionError("unreachable")
 
 
 @dataclass(frozen=True)
@@ -79,10 +106,8 @@ def run_episode(db: sqlite_utils.Database, backend: str, model, spec: TrialSpec,
     for k in range(grasps):
         if k and before_grasp is not None:
             before_grasp(k)
-        g_spec, g_seed = grasp_spec(spec, seed, k), grasp_seed(seed, k)
-        with open_hand(backend, g_spec, g_seed, **options) as hand:
-            record = run_trial(hand, model, g_spec, g_seed, on_step)
-        outcome = store_outcome(db, record, model, g_spec, episode=episode, grasp=k)
+        record = run_grasp(backend, model, spec, seed, k, on_step, **options)
+        outcome = store_outcome(db, record, model, record.spec, episode=episode, grasp=k)
         done.append(outcome)
         if record.interrupted:
             raise TrialInterrupted(outcome)

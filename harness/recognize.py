@@ -15,6 +15,7 @@ from harness.catalog import model_index
 from harness.errors import HarnessError
 from harness.recognition import probabilistic
 from harness.recognition.match import MatchResult, match
+from harness.recognition.normals import object_normals
 from harness.recognition.reconstruct import TrialSteps, reconstruct, reconstruction_rms
 from harness.recognition.signature import signature
 from harness.recognition.uncertainty import point_scales
@@ -39,7 +40,7 @@ def recognize_steps(db: sqlite_utils.Database, steps, spec: MatchSpec, method: s
         found = match(sig, index, spec)
         extra = {"posterior": None, "confidence": None}
     else:
-        grasp = probabilistic.evidence(sig, point_scales(recon, spec, sensor), index, spec)
+        grasp = grasp_evidence(recon, trial_steps, sig, index, spec, sensor)
         posterior = probabilistic.decide([grasp], index, spec)
         found = MatchResult(posterior.recognized, probabilistic.candidates(posterior, grasp), index.models)
         extra = {"posterior": posterior.top_k(), "confidence": round(posterior.confidence, 4),
@@ -59,6 +60,12 @@ def recognize_steps(db: sqlite_utils.Database, steps, spec: MatchSpec, method: s
         "match": found,
         **extra,
     }
+
+
+def grasp_evidence(recon, trial_steps: TrialSteps, sig, index, spec: MatchSpec, sensor: SensorSpec | None):
+    """One grasp's evidence: its points, their scales and their measured normals."""
+    return probabilistic.evidence(sig, point_scales(recon, spec, sensor), index, spec,
+                                  object_normals(recon, trial_steps) if spec.normal_weight > 0 else None)
 
 
 def _reconstruction(steps, method: str):
@@ -142,8 +149,8 @@ def recognize_episode(db: sqlite_utils.Database, episode_id: int, spec: MatchSpe
     index = model_index(db, spec.spacing_mm)
     evidences = []
     for trial in trials:
-        recon, _ = _reconstruction(trial["steps"], method)
-        evidences.append(probabilistic.evidence(signature(recon), point_scales(recon, spec, _sensor(trial)), index, spec))
+        recon, trial_steps = _reconstruction(trial["steps"], method)
+        evidences.append(grasp_evidence(recon, trial_steps, signature(recon), index, spec, _sensor(trial)))
     if not evidences:
         return {"episode": episode_id, "recognized": None, "confidence": None, "posterior": None, "grasps": 0,
                 "candidates": [], "matcher": "probabilistic", "method": method, "trial_ids": []}

@@ -222,10 +222,14 @@ class MatchSpec:
     #: ``spread_weight`` x the spread of the passes in each bin (``uncertainty``).
     sigma_floor_mm: float = 0.3
     spread_weight: float = 1.0
+    #: The measured surface normals (``normals``): their angle scale, and their weight against the
+    #: distances in the log-likelihood (0: positions only).
+    sigma_normal_deg: float = 5.0
+    normal_weight: float = 0.5
     #: Student-t degrees of freedom of the residuals (heavy tails: a few bad points are allowed).
     t_dof: float = 4.0
     #: Neighbouring 0.5 mm bins per independent observation (the errors are smooth): tempering.
-    points_per_dof: float = 6.0
+    points_per_dof: float = 10.0
     #: The unknown hypothesis: every point this many scales off.
     unknown_z: float = 2.5
     prior_unknown: float = 0.2
@@ -234,7 +238,7 @@ class MatchSpec:
     #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
     novelty_window_mm: float = 5.0
     novelty_cap: float = 16.0
-    novelty_max: float = 6.0
+    novelty_max: float = 16.0
     prob_shortlist_models: int = 12
     prob_shortlist_margin_mm: float = 3.0
     prob_placements_per_model: int = 3
@@ -242,9 +246,9 @@ class MatchSpec:
     def validate(self) -> None:
         _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",
                   "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm",
-                  "t_dof", "points_per_dof", "unknown_z", "novelty_window_mm", "novelty_cap", "novelty_max",
+                  "t_dof", "points_per_dof", "unknown_z", "sigma_normal_deg", "novelty_window_mm", "novelty_cap", "novelty_max",
                   "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model")
-        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty")
+        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError("match.r2_min must be within 0..1")
         if self.method not in ("paper", "pose"):

@@ -19,29 +19,42 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 
 import numpy as np
 
 from harness.catalog import add_model, all_contours, model_names
 from harness.db import open_db
-from harness.episode import grasp_seed, grasp_spec, new_episode
-from harness.nightly.executors import execute
+from harness.episode import grasp_seed, new_episode, run_grasp
+from harness.nightly.executors import run_local
 from harness.nightly.jobs import TrialJob
 from harness.recognition import probabilistic
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.recognition.match import ModelIndex, match
 from harness.recognition.posterior import UNKNOWN
 from harness.recognition.signature import signature
-from harness.recognition.uncertainty import point_scales
 from harness.recognition.zoo import load_zoo
 from harness.recognize import MIN_STEPS
 from harness.session import resolve_spec
 from harness.spec import MatchSpec
 from harness.store import load_trial, save_trial
+from harness.trial import TrialRecord
 
 TABLE_II = ("cylinder", "ellipse", "object-1")
+
+
+@dataclass(frozen=True)
+class GraspJob(TrialJob):
+    """A nightly job that is grasp ``grasp`` of an episode of ``episode_seed``."""
+
+    grasp: int = 0
+    episode_seed: int = 1
+
+
+def run_grasp_job(job: GraspJob) -> TrialRecord:
+    """The worker's function: the grasp presented as ``harness.episode.run_grasp`` does."""
+    return run_grasp(job.backend, job.model, job.spec, job.episode_seed, job.grasp)
 
 
 def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] | None = None,
@@ -57,12 +70,12 @@ def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] |
         for seed in range(first_seed, first_seed + seeds):
             episode = new_episode(db, model.name, "sim", seed, grasps)
             for k in range(grasps):
-                job = TrialJob(len(jobs), model, grasp_seed(seed, k), "default", grasp_spec(spec, seed, k))
+                job = GraspJob(len(jobs), model, grasp_seed(seed, k), "default", spec, grasp=k, episode_seed=seed)
                 links[job.index] = (episode, k)
                 jobs.append(job)
     statuses: dict[str, int] = {}
     started = datetime.now(timezone.utc)
-    for n, (job, record) in enumerate(execute(jobs, "local", workers), start=1):
+    for n, (job, record) in enumerate(run_local(jobs, workers, run_grasp_job), start=1):
         episode, k = links[job.index]
         save_trial(db, record, job.model, episode=episode, grasp=k)
         statuses[record.status] = statuses.get(record.status, 0) + 1
@@ -74,15 +87,15 @@ def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] |
 
 def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
     """Per episode, the ok grasps in grasp order: (grasp, GraspEvidence, paper MatchResult)."""
-    from harness.recognize import _reconstruction, _sensor
+    from harness.recognize import _reconstruction, _sensor, grasp_evidence
 
     out: dict[int, list] = {}
     for row in db.query("select id, episode, grasp from trials where episode is not null and status = 'ok' "
                         "and steps >= ? order by episode, grasp", [MIN_STEPS]):
         trial = load_trial(db, row["id"])
-        recon, _ = _reconstruction(trial["steps"], spec.method)
+        recon, trial_steps = _reconstruction(trial["steps"], spec.method)
         sig = signature(recon)
-        grasp = probabilistic.evidence(sig, point_scales(recon, spec, _sensor(trial)), index, spec)
+        grasp = grasp_evidence(recon, trial_steps, sig, index, spec, _sensor(trial))
         out.setdefault(row["episode"], []).append((row["grasp"], grasp, match(sig, index, spec)))
     return out
 

@@ -24,6 +24,7 @@ from harness.db import open_db
 from harness.recognition import likelihood
 from harness.recognition.likelihood import Placement, best_placements, tempered_log_likelihood
 from harness.recognition.match import ModelIndex
+from harness.recognition.normals import object_normals
 from harness.recognition.posterior import UNKNOWN, fuse, grasp_evidence
 from harness.recognition.signature import signature
 from harness.recognition.uncertainty import bin_spread_mm, localisation_mm, point_scales
@@ -42,15 +43,16 @@ def cache(db_path: str, out: str, spec: MatchSpec) -> None:
     for row in db.query("select id, episode, grasp from trials where episode is not null and status='ok' and steps >= ?"
                         " order by episode, grasp", [MIN_STEPS]):
         trial = load_trial(db, row["id"])
-        recon, _ = _reconstruction(trial["steps"], spec.method)
+        recon, steps = _reconstruction(trial["steps"], spec.method)
         sig = signature(recon)
         scales = point_scales(recon, spec, _sensor(trial))
         spreads = [bin_spread_mm(p * 1000, a * 1000) for p, a in ((recon.f1, recon.arc1), (recon.f2, recon.arc2))]
         base = localisation_mm(_sensor(trial))
-        placed = best_placements(sig, scales, index, spec)
+        placed = best_placements(sig, scales, index, spec, object_normals(recon, steps))
         sigma = np.concatenate(scales)
         n1 = len(sig.curve1)
-        models = {n: (p.row, p.rotation, p.translation, np.concatenate([p.z1, p.z2]) * sigma) for n, p in placed.items()}
+        models = {n: (p.row, p.rotation, p.translation, np.concatenate([p.z1, p.z2]) * sigma,
+                      np.concatenate([p.a1, p.a2]) * spec.sigma_normal_deg) for n, p in placed.items()}
         obj = objects[row["episode"]]
         rows.append({"trial": row["id"], "episode": row["episode"], "grasp": row["grasp"], "object": obj,
                      "enrolled": obj in enrolled, "n1": n1, "spreads": spreads, "loc": base, "models": models})
@@ -64,9 +66,13 @@ def evidence_of(row, spec: MatchSpec):
     sigma = np.concatenate([np.sqrt(base ** 2 + (spec.spread_weight * s) ** 2) for s in row["spreads"]])
     n1 = row["n1"]
     placements = {}
-    for name, (r, rot, tr, dist) in row["models"].items():
-        z = dist / sigma
-        placements[name] = Placement(name, r, rot, tr, z[:n1], z[n1:], tempered_log_likelihood(z, spec), 0.0)
+    for name, (r, rot, tr, dist, angle) in row["models"].items():
+        z, a = dist / sigma, angle / spec.sigma_normal_deg
+        loglik = tempered_log_likelihood(z, spec) + spec.normal_weight * tempered_log_likelihood(a, spec)
+        if spec.normal_weight > 0:
+            placements[name] = Placement(name, r, rot, tr, z[:n1], z[n1:], loglik, 0.0, a[:n1], a[n1:])
+        else:
+            placements[name] = Placement(name, r, rot, tr, z[:n1], z[n1:], loglik, 0.0)
     return grasp_evidence(placements, len(sigma), spec)
 
 
@@ -108,15 +114,17 @@ def main() -> int:
         for g in (1, args.grasps):
             print(json.dumps({"grasps": g, **evaluate(data, spec, g)}, indent=1))
         return 0
-    grid = {"points_per_dof": [3.0, 6.0, 10.0], "unknown_z": [2.0, 2.5, 3.0], "novelty_max": [4.0, 6.0, 9.0],
-            "sigma_floor_mm": [0.2, 0.3, 0.45]}
+    grid = {"sigma_floor_mm": [0.3, 0.5], "spread_weight": [1.0, 2.0], "normal_weight": [0.0, 0.5],
+            "points_per_dof": [3.0, 6.0, 10.0], "unknown_z": [2.0, 2.5, 3.0, 3.5], "novelty_max": [4.0, 8.0, 16.0]}
+    fixed = {"sigma_normal_deg": 5.0}
     for values in itertools.product(*grid.values()):
-        s = replace(spec, **dict(zip(grid, values)))
+        s = replace(spec, **fixed, **dict(zip(grid, values)))
         r1, r3 = evaluate(data, s, 1), evaluate(data, s, args.grasps)
         print(json.dumps({**dict(zip(grid, values)),
                           **{f"g{g}_{k}": r[k] for g, r in ((1, r1), (args.grasps, r3))
                              for k in ("top1_rate", "unknown_rejected_rate", "known_wrongly_unknown_rate")},
-                          "g1_gap": r1.get("calibration", {}).get("gap"), "g1_ece": r1.get("calibration", {}).get("ece")}))
+                          **{f"g{g}_{k}": r.get("calibration", {}).get(k) for g, r in ((1, r1), (args.grasps, r3))
+                             for k in ("gap", "ece")}}), flush=True)
     return 0
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from test_match import _reconstruction
 
-from harness.episode import grasp_seed, grasp_spec
+from harness.episode import grasp_seed, grasp_spec, presentations
 from harness.recognition import probabilistic, shapes
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.recognition.likelihood import distance_to_contour
@@ -96,7 +96,7 @@ def test_the_top_k_posterior_lists_at_most_k_models_and_unknown(catalogue):
 
 
 def test_the_window_statistic_finds_a_local_misfit_that_a_mean_would_dilute():
-    spec = dataclasses.replace(SPEC, novelty_window_mm=5.0)
+    spec = dataclasses.replace(SPEC, novelty_window_mm=5.0, novelty_max=6.0)
     quiet = np.full(200, 0.8)
     bump = quiet.copy()
     bump[100:110] = 3.0  # 5 mm where the model has no such shape
@@ -113,9 +113,10 @@ def test_distance_to_contour_measures_to_the_segments_not_the_vertices():
     square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
     from scipy.spatial import cKDTree
 
-    d, foot = distance_to_contour(np.array([[5.0, 1.0], [12.0, 5.0]]), square, cKDTree(square))
+    d, foot, along = distance_to_contour(np.array([[5.0, 1.0], [12.0, 5.0]]), square, cKDTree(square))
     assert d == pytest.approx([1.0, 2.0])
     assert foot == pytest.approx(np.array([[5.0, 0.0], [10.0, 5.0]]))
+    assert along == pytest.approx(np.array([[1.0, 0.0], [0.0, 1.0]]))  # the way the contour runs
 
 
 def test_the_sensor_noise_widens_the_localisation_scale():
@@ -135,10 +136,10 @@ def test_reliability_bins_and_the_expected_calibration_error():
     assert calibration_gap(confidence, right) == pytest.approx(abs(0.55 - 0.75))
 
 
-def test_grasp_specs_turn_the_object_and_are_reproducible():
+def test_grasp_specs_turn_the_object_a_quarter_then_the_diagonal_and_are_reproducible():
     spec = TrialSpec()
-    assert grasp_spec(spec, 5, 0) is spec and grasp_seed(5, 0) == 5
-    turned = grasp_spec(spec, 5, 1)
-    assert turned == grasp_spec(spec, 5, 1) and grasp_seed(5, 1) != grasp_seed(5, 2)
-    assert 150.0 <= turned.placement.orientation_deg <= 210.0
-    assert grasp_spec(spec, 6, 1).placement.orientation_deg != turned.placement.orientation_deg
+    assert grasp_spec(spec, 0) is spec and grasp_seed(5, 0) == 5 and grasp_seed(5, 1) != grasp_seed(5, 2)
+    assert grasp_spec(spec, 1).placement.orientation_deg == 90.0 == grasp_spec(spec, 1).placement.orientation_deg
+    assert grasp_spec(spec, 1, attempt=1).placement.orientation_deg == 60.0  # the next way, if 90 does not fit
+    assert grasp_spec(spec, 2).placement.orientation_deg == 45.0
+    assert presentations(3) == tuple((t + 180.0) % 360.0 for t in presentations(1))

@@ -39,11 +39,12 @@ class Placement:
     z2: np.ndarray
     log_likelihood: float  # tempered, see the module note
     fit_rms_mm: float
+    a1: np.ndarray | None = None  # standardised normal-angle residuals (angle / sigma_normal_deg)
+    a2: np.ndarray | None = None
 
     @property
     def mirrored(self) -> bool:
         return self.row % 2 == 1
-
 
 def student_t_logpdf(z: np.ndarray, nu: float) -> np.ndarray:
     """log density of the standard Student-t with ``nu`` degrees of freedom."""
@@ -57,27 +58,44 @@ def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> float:
 
 
 def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
-                    spec: MatchSpec) -> dict[str, Placement]:
-    """Per model name, its highest-likelihood placement among the invariant index's candidates."""
+                    spec: MatchSpec, normals: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Placement]:
+    """Per model name, its highest-likelihood placement among the invariant index's candidates.
+    ``normals``: the measured outward normals of curve1 and curve2 (``normals.object_normals``);
+    each point's normal, against the model's where the point lands, is evidence too."""
     if not index.contours:
         return {}
     hits = _invariant_hits(sig, index, spec)
-    wide = _wide(spec)
     points = np.vstack([sig.curve1, sig.curve2])
     sigma = np.concatenate(scales)
+    measured = None if normals is None else np.vstack(normals)
+    n1 = len(sig.curve1)
     best: dict[str, Placement] = {}
-    for row, i, j in _shortlist(hits, wide, index.names):
+    for row, i, j in _shortlist(hits, _wide(spec), index.names):
         contour = index.contours[row]
         start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
-        rotation, translation, dist = _robust_icp(points, sigma, contour, index._trees[row], *start, spec)
+        rotation, translation, dist, tangent = _robust_icp(points, sigma, contour, index._trees[row], *start, spec)
         z = dist / sigma
         loglik = tempered_log_likelihood(z, spec)
+        angles = None
+        if measured is not None:
+            angles = _normal_angles(measured, tangent, rotation) / spec.sigma_normal_deg
+            loglik += spec.normal_weight * tempered_log_likelihood(angles, spec)
         name = index.names[row]
         if name not in best or loglik > best[name].log_likelihood:
-            n1 = len(sig.curve1)
             best[name] = Placement(name, row, rotation, translation, z[:n1], z[n1:], loglik,
-                                   float(np.sqrt(np.mean(dist ** 2))))
+                                   float(np.sqrt(np.mean(dist ** 2))),
+                                   None if angles is None else angles[:n1], None if angles is None else angles[n1:])
     return best
+
+
+def _normal_angles(measured: np.ndarray, tangent: np.ndarray, rotation: float) -> np.ndarray:
+    """Angle (deg) between each measured normal, turned by the placement, and the model's
+    outward normal where the point lands (the contour runs counter-clockwise)."""
+    c, s = np.cos(rotation), np.sin(rotation)
+    turned = measured @ np.array([[c, s], [-s, c]])
+    model = np.stack([tangent[:, 1], -tangent[:, 0]], -1)
+    cross = turned[:, 0] * model[:, 1] - turned[:, 1] * model[:, 0]
+    return np.degrees(np.arctan2(cross, np.sum(turned * model, axis=1)))
 
 
 def _wide(spec: MatchSpec) -> MatchSpec:
@@ -89,22 +107,26 @@ def _wide(spec: MatchSpec) -> MatchSpec:
                    placements_per_model=spec.prob_placements_per_model)
 
 
-def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:
-    """Distance of each point to the closed polyline ``contour`` and the foot of it there,
-    looking at the two segments beside the nearest vertex."""
+def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance of each point to the closed polyline ``contour``, the foot of it there and the
+    unit direction of the segment it lands on, looking at the two segments beside the nearest
+    vertex."""
     n = len(contour)
     nearest = tree.query(points)[1]
     best_d = np.full(len(points), np.inf)
     best_foot = np.zeros_like(points)
+    best_dir = np.zeros_like(points)
     for step in (-1, 1):
         a, b = contour[nearest], contour[(nearest + step) % n]
         ab = b - a
-        t = np.clip(np.sum((points - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0.0, 1.0)
+        length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
+        t = np.clip(np.sum((points - a) * ab, axis=1) / length2, 0.0, 1.0)
         foot = a + t[:, None] * ab
         d = np.linalg.norm(points - foot, axis=1)
         closer = d < best_d
         best_d[closer], best_foot[closer] = d[closer], foot[closer]
-    return best_d, best_foot
+        best_dir[closer] = (step * ab / np.sqrt(length2)[:, None])[closer]  # along the contour's direction
+    return best_d, best_foot, best_dir
 
 
 def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: MatchSpec, iterations: int = 10):
@@ -112,7 +134,7 @@ def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: Match
     nu = spec.t_dof
     for _ in range(iterations):
         placed = _apply(points, rotation, translation)
-        dist, feet = distance_to_contour(placed, contour, tree)
+        dist, feet, _ = distance_to_contour(placed, contour, tree)
         z = dist / sigma
         w = (nu + 1) / (nu + z * z) / sigma ** 2
         w = w / w.sum()
@@ -125,5 +147,5 @@ def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: Match
         rotation, translation = new_rotation, new_translation
         if settled:
             break
-    dist, _ = distance_to_contour(_apply(points, rotation, translation), contour, tree)
-    return rotation, translation, dist
+    dist, _, tangent = distance_to_contour(_apply(points, rotation, translation), contour, tree)
+    return rotation, translation, dist, tangent

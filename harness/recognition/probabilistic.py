@@ -16,10 +16,10 @@ from harness.recognition.signature import Signature
 from harness.spec import MatchSpec
 
 
-def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
-             spec: MatchSpec) -> GraspEvidence:
-    """What one grasp says about every model."""
-    placements = best_placements(sig, scales, index, spec)
+def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
+             normals: tuple[np.ndarray, np.ndarray] | None = None) -> GraspEvidence:
+    """What one grasp says about every model (``normals``: see ``likelihood.best_placements``)."""
+    placements = best_placements(sig, scales, index, spec, normals)
     return grasp_evidence(placements, len(sig.curve1) + len(sig.curve2), spec)
 
 

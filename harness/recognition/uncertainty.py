@@ -39,18 +39,22 @@ def localisation_mm(sensor: SensorSpec, force_n: float = GRASP_FORCE_N) -> float
     return float(np.hypot(PAD_PITCH_MM * noise / signal, dead))
 
 
-def bin_spread_mm(points_mm: np.ndarray, arc_mm: np.ndarray) -> np.ndarray:
-    """RMS distance of each arc bin's samples from their mean, in the order of the signature's
-    bins (the same edges as ``signature._binned``)."""
+def arc_bins(arc_mm: np.ndarray) -> list[np.ndarray]:
+    """The samples of each non-empty arc bin, in the order of the signature's bins (the same
+    edges as ``signature._binned``)."""
     lo, hi = float(arc_mm.min()), float(arc_mm.max())
     edges = np.arange(lo, hi + BIN_MM, BIN_MM)
     index = np.clip(np.searchsorted(edges, arc_mm, side="right") - 1, 0, len(edges) - 1)
-    spreads = []
-    for k in range(len(edges)):
-        members = points_mm[index == k]
-        if len(members):
-            spreads.append(float(np.sqrt(np.mean(np.sum((members - members.mean(axis=0)) ** 2, axis=1)))))
-    return np.array(spreads) if len(spreads) >= 2 else np.zeros(2)
+    members = [m for m in (np.flatnonzero(index == k) for k in range(len(edges))) if len(m)]
+    if len(members) < 2:  # the signature then takes the two end samples
+        return [np.array([int(np.argmin(arc_mm))]), np.array([int(np.argmax(arc_mm))])]
+    return members
+
+
+def bin_spread_mm(points_mm: np.ndarray, arc_mm: np.ndarray) -> np.ndarray:
+    """RMS distance of each arc bin's samples from their mean, in the signature's bin order."""
+    return np.array([float(np.sqrt(np.mean(np.sum((points_mm[m] - points_mm[m].mean(axis=0)) ** 2, axis=1))))
+                     for m in arc_bins(arc_mm)])
 
 
 def point_scales(recon: Reconstruction, spec: MatchSpec, sensor: SensorSpec | None = None

@@ -1,0 +1,49 @@
+"""Episodes: several grasps of one object stored as linked trial rows and recognised together."""
+
+import json
+
+import pytest
+
+from conftest import run_cli
+from harness import episode as episodes
+from harness.db import open_db
+from harness.recognition.models import find_builtin
+from harness.recognize import recognize_episode
+from harness.session import resolve_spec
+
+
+def test_every_grasp_is_stored_linked_and_the_episode_is_fused_again(tmp_path, monkeypatch):
+    db = open_db(tmp_path / "h.sqlite")
+    spec = resolve_spec(None, {"manipulation.cycles": 1})
+    # never confident, so that both grasps run (the stopping rule is tested below)
+    monkeypatch.setattr(episodes, "recognize_episode", lambda *a, **k: {"grasps": 1, "confidence": None})
+    outcome = episodes.run_episode(db, "sim", find_builtin("ellipse"), spec, seed=2, grasps=2)
+    rows = list(db.query("select id, episode, grasp, seed, spec from trials order by id"))
+    assert [(r["episode"], r["grasp"]) for r in rows] == [(outcome.episode_id, 0), (outcome.episode_id, 1)]
+    assert [r["seed"] for r in rows] == [2, episodes.grasp_seed(2, 1)]
+    turns = [json.loads(r["spec"])["placement"]["orientation_deg"] for r in rows]
+    assert turns[0] == 0.0 and turns[1] in episodes.presentations(1)
+    fused = recognize_episode(db, outcome.episode_id, spec.match)
+    ok = [r["id"] for r in db.query("select id from trials where status = 'ok'")]
+    assert fused["grasps"] == len(ok) and fused["trial_ids"] == ok
+    if ok:
+        assert set(fused["posterior"]) >= {"unknown"} and 0.0 <= fused["confidence"] <= 1.0
+        stored = list(db.query("select * from results where episode = ?", [outcome.episode_id]))
+        assert len(stored) == 1 and stored[0]["grasps"] == len(ok) and stored[0]["trial_id"] == ok[-1]
+
+
+def test_an_episode_stops_once_confident(tmp_path, monkeypatch):
+    db = open_db(tmp_path / "h.sqlite")
+    spec = resolve_spec(None, {"manipulation.cycles": 1})
+    monkeypatch.setattr(episodes, "recognize_episode", lambda *a, **k: {"grasps": 1, "confidence": 0.99})
+    outcome = episodes.run_episode(db, "sim", find_builtin("cylinder"), spec, seed=1, grasps=3)
+    assert len(outcome.grasps) == 1 and db["trials"].count == 1
+
+
+def test_recognising_a_missing_episode_or_fusing_with_the_paper_matcher_is_one_line(capsys, tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    status, _, err = run_cli(capsys, "recognize", "7", "--episode", "--db", db)
+    assert status == 1 and err.strip() == "harness: error: no episode 7 in the database"
+    status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--grasps", "2", "--matcher", "paper", "--db", db)
+    assert status == 1 and "probabilistic" in err and len(err.strip().splitlines()) == 1
+    assert open_db(db)["trials"].count == 0
