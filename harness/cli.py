@@ -486,7 +486,9 @@ def recognize(trial_id, method, matcher, episode, db_path, as_json) -> None:
 
     def human(r):
         rows = [("trial", str(r["trial_id"])), ("object", r["object"]), ("recognised", r["recognized"] or "unknown"),
-                ("method", r["method"])]
+                ("method", r["method"]), ("matcher", r["matcher"])]
+        if r.get("confidence") is not None:
+            rows.append(("confidence", f"{r['confidence']:.3f} over {r['grasps']} grasp(s)"))
         rows += [(f"candidate {k + 1}", _candidate_text(c)) for k, c in enumerate(r["candidates"][:5])]
         if r.get("reconstruction_rms_mm") is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS"))

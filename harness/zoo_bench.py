@@ -6,12 +6,13 @@ unknowns too) x seeds x grasps as episodes of stored trials (the nightly's execu
 recognition, that is the offline part). ``--only cylinder,ellipse,object-1`` restricts the shapes
 (Table II seeds 1-20: ``--only ... --seeds 20 --grasps 1``).
 
-``python -m harness.zoo_bench evaluate --db zoo.sqlite --matcher probabilistic --grasps 3`` re-runs
-reconstruction and matching of every stored episode (no physics) with the fusion of its first
-1..N ok grasps, and prints the table the issue asks for as JSON: top-1 on ok trials of enrolled
+``python -m harness.zoo_bench evaluate --db zoo.sqlite --grasps 1,3`` re-runs reconstruction and
+matching of every stored episode (no physics): the probabilistic matcher fusing the ok grasps
+among the first N (stopping once confident, as ``harness trial --grasps N``) and the paper's on
+the first grasp, and prints the table the issue asks for as JSON: top-1 on ok trials of enrolled
 shapes, unknowns rejected, knowns wrongly unknown, the calibration gap, ECE and the reliability
-bins. ``--enrolled table2`` scores against the Table II models only. After a physics change,
-rebuild and evaluate again.
+bins. ``--enrolled table2`` scores against the Table II models only, ``--models zoo.sqlite``
+against another database's catalogue. After a physics change, rebuild and evaluate again.
 """
 
 from __future__ import annotations
@@ -117,20 +118,27 @@ def episode_answer(grasps: list, max_grasps: int, index: ModelIndex, spec: Match
     return posterior.recognized, posterior.confidence, top, p, k
 
 
-def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: int, enrolled: tuple[str, ...] | None = None) -> dict:
-    """The issue's table for every stored episode, against the database's models (or ``enrolled``)."""
+def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1, 3),
+                enrolled: tuple[str, ...] | None = None, models_db: str | None = None) -> dict:
+    """The issue's table for every stored episode, by both matchers, for each number of grasps in
+    ``max_grasps`` (the paper's matcher: one grasp), against the database's models (or those of
+    ``models_db``, or only ``enrolled``). Evidence is computed once per trial."""
     db = open_db(db_path)
-    contours = {n: c for n, c in all_contours(db).items() if enrolled is None or n in enrolled}
+    catalogue = all_contours(open_db(models_db) if models_db else db)
+    contours = {n: c for n, c in catalogue.items() if enrolled is None or n in enrolled}
     index = ModelIndex.build(contours, spec.spacing_mm)
     evidence = trial_evidence(db, spec, index)
     objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
-    rows = []
-    for episode, grasps in sorted(evidence.items()):
-        answer = episode_answer(grasps, max_grasps, index, spec, spec.matcher)
-        if answer is not None:
-            rows.append((objects[episode], objects[episode] in contours, *answer))
-    return {"matcher": spec.matcher, "max_grasps": max_grasps, "models": len(contours),
-            "episodes": len(objects), **score_rows(rows)}
+    out = {"models": len(contours), "episodes": len(objects), "episodes_with_an_ok_grasp": len(evidence)}
+    for matcher, counts in (("probabilistic", max_grasps), ("paper", (1,))):
+        for n in counts:
+            rows = []
+            for episode, grasps in sorted(evidence.items()):
+                answer = episode_answer(grasps, n, index, spec, matcher)
+                if answer is not None:
+                    rows.append((objects[episode], objects[episode] in contours, *answer))
+            out[f"{matcher}_grasps_{n}"] = score_rows(rows)
+    return out
 
 
 def score_rows(rows: list[tuple]) -> dict:
@@ -173,9 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--only", default=None, help="comma-separated shape names")
     e = sub.add_parser("evaluate")
     e.add_argument("--db", required=True)
-    e.add_argument("--matcher", default=None)
-    e.add_argument("--grasps", type=int, default=3)
-    e.add_argument("--enrolled", choices=["zoo", "table2"], default="zoo")
+    e.add_argument("--grasps", default="1,3", help="comma-separated numbers of grasps to score")
+    e.add_argument("--enrolled", choices=["all", "table2"], default="all")
+    e.add_argument("--models", default=None, help="take the enrolled models from this database")
     e.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="a match spec value, e.g. confidence=0.9")
     args = parser.parse_args(argv)
@@ -189,9 +197,10 @@ def main(argv: list[str] | None = None) -> int:
             key, _, raw = item.partition("=")
             current = getattr(spec, key)
             overrides[key] = type(current)(raw) if not isinstance(current, str) else raw
-        spec = replace(spec, **overrides, **({"matcher": args.matcher} if args.matcher else {}))
+        spec = replace(spec, **overrides)
         spec.validate()
-        out = evaluate_db(args.db, spec, args.grasps, TABLE_II if args.enrolled == "table2" else None)
+        out = evaluate_db(args.db, spec, tuple(int(g) for g in args.grasps.split(",")),
+                          TABLE_II if args.enrolled == "table2" else None, args.models)
     print(json.dumps(out, indent=1))
     return 0
 

@@ -1,0 +1,34 @@
+"""The shape zoo: what the issue asks of it, and its files are what the generator writes."""
+
+import json
+
+import pytest
+
+from harness.errors import ObjectError
+from harness.recognition import zoo
+
+
+def test_the_versioned_zoo_is_what_the_generator_writes(tmp_path):
+    zoo.write_zoo(tmp_path)
+    assert json.loads((tmp_path / "zoo.json").read_text()) == json.loads((zoo.ZOO_DIR / "zoo.json").read_text())
+    for path in (tmp_path / "contours").glob("*.csv"):
+        assert path.read_text() == (zoo.ZOO_DIR / "contours" / path.name).read_text(), path.name
+
+
+def test_the_zoo_has_what_the_issue_asks_for():
+    shapes = {m.name: (m, enrolled) for m, enrolled in zoo.load_zoo()}
+    assert len(shapes) >= 40 and sum(not e for _, e in shapes.values()) >= 8
+    meshes = [m for m, _ in shapes.values() if m.kind == "mesh"]
+    assert meshes and all(500 <= m.params["mesh"] <= 999 for m in meshes)
+    for model, _ in shapes.values():
+        span = model.contour.points.max(axis=0) - model.contour.points.min(axis=0)
+        assert 25.0 <= span.max() <= 120.0, model.name
+    fillets = [m.params["fillet"] for m, _ in shapes.values() if m.kind == "polygon"]
+    radii = [m.params["r"] for m, _ in shapes.values() if m.kind == "rounded-rect"]
+    assert min(fillets + radii) <= 2.0 and max(fillets + radii) >= 12.0
+    assert any(not m.contour.is_convex() for m, _ in shapes.values())
+
+
+def test_held_out_meshes_are_refused():
+    with pytest.raises(ObjectError, match="500-999"):
+        zoo.mesh_section(499, 60.0)
