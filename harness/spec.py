@@ -229,7 +229,7 @@ class MatchSpec:
     #: Student-t degrees of freedom of the residuals (heavy tails: a few bad points are allowed).
     t_dof: float = 4.0
     #: Neighbouring 0.5 mm bins per independent observation (the errors are smooth): tempering.
-    points_per_dof: float = 10.0
+    points_per_dof: float = 15.0
     #: The unknown hypothesis: every point this many scales off.
     unknown_z: float = 2.5
     prior_unknown: float = 0.2

@@ -114,9 +114,9 @@ def main() -> int:
         for g in (1, args.grasps):
             print(json.dumps({"grasps": g, **evaluate(data, spec, g)}, indent=1))
         return 0
-    grid = {"sigma_floor_mm": [0.3, 0.5], "spread_weight": [1.0, 2.0], "normal_weight": [0.0, 0.5],
-            "points_per_dof": [3.0, 6.0, 10.0], "unknown_z": [2.0, 2.5, 3.0, 3.5], "novelty_max": [4.0, 8.0, 16.0]}
-    fixed = {"sigma_normal_deg": 5.0}
+    grid = {"normal_weight": [0.0, 0.5], "points_per_dof": [6.0, 10.0, 15.0], "unknown_z": [2.0, 2.5, 3.0],
+            "novelty_max": [8.0, 16.0], "confidence": [0.8, 0.9, 0.95]}
+    fixed = {}
     for values in itertools.product(*grid.values()):
         s = replace(spec, **fixed, **dict(zip(grid, values)))
         r1, r3 = evaluate(data, s, 1), evaluate(data, s, args.grasps)

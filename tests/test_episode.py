@@ -47,3 +47,17 @@ def test_recognising_a_missing_episode_or_fusing_with_the_paper_matcher_is_one_l
     status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--grasps", "2", "--matcher", "paper", "--db", db)
     assert status == 1 and "probabilistic" in err and len(err.strip().splitlines()) == 1
     assert open_db(db)["trials"].count == 0
+
+
+def test_trial_with_grasps_prints_the_fused_posterior(capsys, tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    status, out, err = run_cli(capsys, "trial", "--object", "cylinder", "--grasps", "2", "--cycles", "1", "--db", db,
+                               "--json")
+    assert status == 0, err
+    report = json.loads(out)
+    assert report["grasps"] in (1, 2) and len(report["trial_ids"]) in (1, 2) and report["episode"] == 1
+    assert "unknown" in report["posterior"] and len(report["posterior"]) <= 11
+    assert report["confidence"] == (report["posterior"][report["recognized"]] if report["recognized"]
+                                    else report["posterior"]["unknown"])
+    status, out, _ = run_cli(capsys, "recognize", str(report["episode"]), "--episode", "--db", db, "--json")
+    assert status == 0 and json.loads(out)["posterior"] == report["posterior"]
