@@ -221,7 +221,7 @@ class MatchSpec:
     #: Per-point scale: this floor (what all passes share) with the sensor's localisation and
     #: ``spread_weight`` x the spread of the passes in each bin (``uncertainty``).
     sigma_floor_mm: float = 0.3
-    spread_weight: float = 1.0
+    spread_weight: float = 2.0
     #: The measured surface normals (``normals``): their angle scale, and their weight against the
     #: distances in the log-likelihood (0: positions only).
     sigma_normal_deg: float = 5.0
@@ -233,12 +233,18 @@ class MatchSpec:
     #: The unknown hypothesis: every point this many scales off.
     unknown_z: float = 2.5
     prior_unknown: float = 0.2
+    #: Correlation of the evidence of two grasps of one object (``posterior.grasp_weight``).
+    grasp_correlation: float = 0.0
     #: Log-likelihood below unknown's for a model the invariant index did not place in a grasp.
     missing_penalty: float = 3.0
     #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
     novelty_window_mm: float = 5.0
     novelty_cap: float = 16.0
     novelty_max: float = 16.0
+    #: The invariant filter widens for reconstructions whose median point scale exceeds this,
+    #: by at most ``filter_widen_max`` (``likelihood._filter_spec``).
+    filter_sigma_mm: float = 0.6
+    filter_widen_max: float = 6.0
     prob_shortlist_models: int = 12
     prob_shortlist_margin_mm: float = 3.0
     prob_placements_per_model: int = 3
@@ -247,8 +253,9 @@ class MatchSpec:
         _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",
                   "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm",
                   "t_dof", "points_per_dof", "unknown_z", "sigma_normal_deg", "novelty_window_mm", "novelty_cap", "novelty_max",
-                  "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model")
-        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight")
+                  "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model", "filter_sigma_mm",
+                  "filter_widen_max")
+        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight", "grasp_correlation")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError("match.r2_min must be within 0..1")
         if self.method not in ("paper", "pose"):

@@ -159,14 +159,17 @@ def score_rows(rows: list[tuple]) -> dict:
     out["unknown_rejected_rate"] = round(out["unknown_rejected"] / max(len(unknown), 1), 4)
     out["known_wrongly_unknown_rate"] = round(out["known_wrongly_unknown"] / max(len(known), 1), 4)
     if rows and rows[0][5] is not None:
-        top_right = [r[4] == (r[0] if r[1] else UNKNOWN) for r in rows]
-        confidence = [r[5] for r in rows]
-        out["calibration"] = {"gap": round(calibration_gap(confidence, top_right), 4),
-                              "ece": round(expected_calibration_error(confidence, top_right), 4),
-                              "mean_confidence": round(float(np.mean(confidence)), 4),
-                              "share_right": round(float(np.mean(top_right)), 4),
-                              "bins": [b.to_dict() for b in reliability(confidence, top_right) if b.count]}
+        # of the answer given (the model, or unknown), as harness report counts it; and of the
+        # most probable hypothesis (a model below the threshold, or unknown)
+        out["calibration"] = _calibration([r[3] for r in rows], [right(r) for r in rows])
+        out["calibration_top"] = _calibration([r[5] for r in rows], [r[4] == (r[0] if r[1] else UNKNOWN) for r in rows])
     return out
+
+
+def _calibration(confidence: list[float], right: list[bool]) -> dict:
+    return {"gap": round(calibration_gap(confidence, right), 4), "ece": round(expected_calibration_error(confidence, right), 4),
+            "mean_confidence": round(float(np.mean(confidence)), 4), "share_right": round(float(np.mean(right)), 4),
+            "bins": [b.to_dict() for b in reliability(confidence, right) if b.count]}
 
 
 def main(argv: list[str] | None = None) -> int:

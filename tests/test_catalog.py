@@ -121,6 +121,9 @@ def test_a_trial_recognises_and_reports_it(capsys, tmp_path):
     assert run_cli(capsys, "enroll", "felt", "--from-trial", str(report["trial_id"]), "--db", db)[0] == 0
     assert run_cli(capsys, "forget", "ellipse", "--db", db)[0] == 0
     status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--db", db, "--json")
+    felt = json.loads(out)  # the hull's chords across the gaps are not the object: likely, not sure
+    assert next(iter(felt["posterior"])) == "felt" and felt["posterior"]["felt"] > 0.5
+    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--matcher", "paper", "--db", db, "--json")
     assert json.loads(out)["recognized"] == "felt"
 
 

@@ -143,3 +143,16 @@ def test_grasp_specs_turn_the_object_a_quarter_then_the_diagonal_and_are_reprodu
     assert grasp_spec(spec, 1, attempt=1).placement.orientation_deg == 60.0  # the next way, if 90 does not fit
     assert grasp_spec(spec, 2).placement.orientation_deg == 45.0
     assert presentations(3) == tuple((t + 180.0) % 360.0 for t in presentations(1))
+
+
+def test_correlated_grasps_count_less_than_independent_ones(catalogue):
+    models, index = catalogue
+    _, grasp = _posterior(index, models["ellipse"], seed=5, noise=0.3)
+    log_odds = lambda p: np.log(p["ellipse"]) - np.log(p[UNKNOWN])  # noqa: E731
+    one = probabilistic.decide([grasp], index, SPEC).probabilities
+    independent = probabilistic.decide([grasp, grasp], index, dataclasses.replace(SPEC, grasp_correlation=0.0))
+    same = probabilistic.decide([grasp, grasp], index, dataclasses.replace(SPEC, grasp_correlation=1.0))
+    prior = np.log(SPEC.prior_unknown) - np.log((1 - SPEC.prior_unknown) / index.models)
+    evidence = log_odds(one) + prior  # the likelihood ratio of one grasp
+    assert log_odds(independent.probabilities) + prior == pytest.approx(2 * evidence, rel=1e-6)
+    assert log_odds(same.probabilities) + prior == pytest.approx(evidence, rel=1e-6)

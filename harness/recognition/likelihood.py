@@ -64,9 +64,9 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
     each point's normal, against the model's where the point lands, is evidence too."""
     if not index.contours:
         return {}
-    hits = _invariant_hits(sig, index, spec)
-    points = np.vstack([sig.curve1, sig.curve2])
     sigma = np.concatenate(scales)
+    hits = _invariant_hits(sig, index, _filter_spec(spec, sigma))
+    points = np.vstack([sig.curve1, sig.curve2])
     measured = None if normals is None else np.vstack(normals)
     n1 = len(sig.curve1)
     best: dict[str, Placement] = {}
@@ -96,6 +96,20 @@ def _normal_angles(measured: np.ndarray, tangent: np.ndarray, rotation: float) -
     model = np.stack([tangent[:, 1], -tangent[:, 0]], -1)
     cross = turned[:, 0] * model[:, 1] - turned[:, 1] * model[:, 0]
     return np.degrees(np.arctan2(cross, np.sum(turned * model, axis=1)))
+
+
+def _filter_spec(spec: MatchSpec, sigma: np.ndarray) -> MatchSpec:
+    """The invariant filter's tolerances widened in proportion to how uncertain this
+    reconstruction is (its median point scale over ``filter_sigma_mm``, at most
+    ``filter_widen_max`` times): at high tactile noise the extremes are millimetres off, and a
+    filter tuned for 0.3 mm would drop the right model before its likelihood is looked at."""
+    from dataclasses import replace
+
+    factor = float(np.clip(np.median(sigma) / spec.filter_sigma_mm, 1.0, spec.filter_widen_max))
+    if factor == 1.0:
+        return spec
+    return replace(spec, chord_tol_mm=spec.chord_tol_mm * factor, point_tol_mm=spec.point_tol_mm * factor,
+                   invariant_tol_mm=spec.invariant_tol_mm * factor, arc_window_mm=spec.arc_window_mm * factor)
 
 
 def _wide(spec: MatchSpec) -> MatchSpec:

@@ -4,7 +4,8 @@ Evidence of one grasp (``GraspEvidence``): each model's best placement and its t
 log-likelihood (``likelihood``), and the log-likelihood of ``unknown``: the points as if every
 one sat ``unknown_z`` scales off (a shape we do not have, fitted by the nearest one we do, leaves
 residuals of about that size). Fusing grasps sums each hypothesis' log-likelihoods: every grasp
-has its own placement, the object is the same. A model the invariant index did not place in a
+has its own placement, the object is the same; the sum is weighted down for the grasps'
+correlation (``grasp_weight``). A model the invariant index did not place in a
 grasp is given the unknown's log-likelihood minus ``missing_penalty`` there: the filter is
 strict, and one grasp's noise should not veto the model, but it is evidence against.
 
@@ -67,10 +68,11 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
     """The posterior after every grasp in ``evidence`` (grasps that ended ok)."""
     names = sorted({n for e in evidence for n in e.placements})
     log_prior_model = np.log((1.0 - spec.prior_unknown) / max(models_enrolled, 1))
-    scores = {UNKNOWN: np.log(spec.prior_unknown) + sum(e.unknown_log_likelihood for e in evidence)}
+    weight = grasp_weight(len(evidence), spec)
+    scores = {UNKNOWN: np.log(spec.prior_unknown) + weight * sum(e.unknown_log_likelihood for e in evidence)}
     novel, worst = set(), {}
     for name in names:
-        total = log_prior_model
+        total = 0.0
         for e in evidence:
             placed = e.placements.get(name)
             if placed is None:
@@ -80,7 +82,7 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
             worst[name] = max(worst.get(name, 0.0), novelty_statistic(placed.z1, placed.z2, spec))
             if is_novel(placed.z1, placed.z2, spec):
                 novel.add(name)
-        scores[name] = total
+        scores[name] = log_prior_model + weight * total
     probabilities = _normalise(scores)
     for name in novel:
         probabilities[UNKNOWN] += probabilities[name]
@@ -90,6 +92,16 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
     recognized = best if best is not None and ranked[best] >= spec.confidence else None
     confidence = ranked[recognized] if recognized is not None else ranked[UNKNOWN]
     return Posterior(recognized, float(confidence), ranked, frozenset(novel), worst, len(evidence))
+
+
+def grasp_weight(grasps: int, spec: MatchSpec) -> float:
+    """How much each grasp's log-likelihood counts when ``grasps`` are fused: 1 / (1 + (k - 1) rho).
+    Grasps of one object are not independent: its reconstruction misfits the same way each time
+    (a flat read a little bowed, a corner rounded), so k grasps are worth k / (1 + (k - 1) rho)
+    independent ones, rho = ``grasp_correlation``. On the zoo rho = 0.5 narrowed the most probable
+    hypothesis' calibration gap at 3 grasps (0.23 to 0.18) but widened the answers' (0.09 to
+    0.14) and cost a third of the right answers, so the default is 0: the plain sum."""
+    return 1.0 / (1.0 + (max(grasps, 1) - 1) * spec.grasp_correlation)
 
 
 def _normalise(log_scores: dict[str, float]) -> dict[str, float]:
