@@ -245,9 +245,9 @@ class MatchSpec:
     #: by at most ``filter_widen_max`` (``likelihood._filter_spec``).
     filter_sigma_mm: float = 0.6
     filter_widen_max: float = 6.0
-    prob_shortlist_models: int = 12
+    prob_shortlist_models: int = 10
     prob_shortlist_margin_mm: float = 3.0
-    prob_placements_per_model: int = 3
+    prob_placements_per_model: int = 2
 
     def validate(self) -> None:
         _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",

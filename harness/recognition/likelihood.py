@@ -143,7 +143,7 @@ def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[
     return best_d, best_foot, best_dir
 
 
-def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: MatchSpec, iterations: int = 10):
+def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: MatchSpec, iterations: int = 6):
     """Student-t-weighted point-to-contour ICP (closed-form weighted 2-D Procrustes per step)."""
     nu = spec.t_dof
     for _ in range(iterations):
