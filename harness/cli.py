@@ -240,7 +240,7 @@ def _trial_rows(r: dict, where) -> list[tuple[str, str]]:
         rows.append(("alpha error (RMS)", f"{r['alpha_error_rms_deg']:.2f} deg (eq. 8: {r['alpha_paper_error_rms_deg']:.1f})"))
     if "recognized" in r:
         found = r["recognized"] or "unknown"
-        detail = "" if r.get("score") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
+        detail = "" if r.get("score") is None or r.get("r2") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
         if r.get("confidence") is not None:
             detail = f" (confidence {r['confidence']:.2f}, {r.get('grasps') or 1} grasp(s))"
         rows.insert(1, ("recognised", found + detail))

@@ -61,3 +61,14 @@ def test_trial_with_grasps_prints_the_fused_posterior(capsys, tmp_path):
                                     else report["posterior"]["unknown"])
     status, out, _ = run_cli(capsys, "recognize", str(report["episode"]), "--episode", "--db", db, "--json")
     assert status == 0 and json.loads(out)["posterior"] == report["posterior"]
+
+
+def test_the_trial_table_shows_the_confidence_of_a_probabilistic_answer():
+    from harness.cli import _trial_rows
+
+    report = {"object": "cylinder", "status": "ok", "message": "", "steps": 10, "cycles_completed": 1, "reversals": 2,
+              "alpha_min_deg": -20.0, "alpha_max_deg": 20.0, "wall_s": 1.0, "hand_s": 2.0, "trial_id": 3,
+              "recognized": None, "score": 0.4, "r2": None, "confidence": 0.71, "grasps": 2,
+              "reconstruction_rms_mm": None, "method": "paper"}
+    rows = dict(_trial_rows(report, "db.sqlite"))
+    assert rows["recognised"] == "unknown (confidence 0.71, 2 grasp(s))"
