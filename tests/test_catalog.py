@@ -106,9 +106,14 @@ def test_a_trial_recognises_and_reports_it(capsys, tmp_path):
     status, out, err = run_cli(capsys, "trial", "--object", "ellipse", "--seed", "3", "--db", db, "--json")
     assert status == 0, err
     report = json.loads(out)
-    assert report["recognized"] == "ellipse" and report["method"] == "smooth"
-    assert report["candidates"][0]["name"] == "ellipse" and 0 < report["candidates"][0]["r2"] <= 1
+    assert report["recognized"] == "ellipse" and report["method"] == "smooth" and report["matcher"] == "probabilistic"
+    assert report["candidates"][0]["name"] == "ellipse" and report["grasps"] == 1
+    assert report["confidence"] >= 0.95 and set(report["posterior"]) >= {"ellipse", "unknown"}
     assert report["reconstruction_rms_mm"] < 1.0
+    # the paper's matcher on the same trial: its R^2 and score, no posterior
+    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--matcher", "paper", "--db", db, "--json")
+    paper = json.loads(out)
+    assert paper["recognized"] == "ellipse" and 0 < paper["candidates"][0]["r2"] <= 1 and paper["posterior"] is None
     # re-recognised later by each of the four methods, stored again; the eqs. 9-16 ones say how
     # often they fell back, the others have no fallback
     for method in ("paper", "paper-eq8", "pose", "smooth"):
@@ -123,6 +128,9 @@ def test_a_trial_recognises_and_reports_it(capsys, tmp_path):
     assert run_cli(capsys, "enroll", "felt", "--from-trial", str(report["trial_id"]), "--db", db)[0] == 0
     assert run_cli(capsys, "forget", "ellipse", "--db", db)[0] == 0
     status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--db", db, "--json")
+    felt = json.loads(out)  # the hull's chords across the gaps are not the object: likely, not sure
+    assert next(iter(felt["posterior"])) == "felt" and felt["posterior"]["felt"] > 0.5
+    status, out, _ = run_cli(capsys, "recognize", str(report["trial_id"]), "--matcher", "paper", "--db", db, "--json")
     assert json.loads(out)["recognized"] == "felt"
 
 
