@@ -17,19 +17,24 @@ from harness.recognition.models import find_builtin
 from harness.spec import TrialSpec
 
 
-def _rate(fn: Callable[[], object], n: int, repeats: int = 3) -> float:
-    """Best-of-``repeats`` calls per second of ``fn`` over ``n`` calls."""
-    best = float("inf")
+def _rates(fns: tuple[Callable[[], object], ...], n: int, repeats: int = 3) -> list[float]:
+    """Best-of-``repeats`` calls per second of each of ``fns`` over ``n`` calls, the functions
+    taking turns within each repeat so a VM whose speed drifts slows them alike."""
+    best = [float("inf")] * len(fns)
     for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(n):
-            fn()
-        best = min(best, time.perf_counter() - start)
-    return n / best
+        for k, fn in enumerate(fns):
+            start = time.perf_counter()
+            for _ in range(n):
+                fn()
+            best[k] = min(best[k], time.perf_counter() - start)
+    return [n / b for b in best]
 
 
 def bench_tactile(frames: int = 2000) -> dict[str, float]:
-    """Full six-pad tactile frames and physics steps, on the cylinder held by the grasp."""
+    """Tactile reads and physics steps per second, on the cylinder held by the grasp:
+    ``tactile_values_per_s`` the ray cast and contact model alone (six value matrices),
+    ``tactile_frames_per_s`` a whole ``Hand.read_tactile`` as a trial calls it (the values plus
+    each pad's centroid, force and kinematics), ``physics_steps_per_s`` one PyBullet step."""
     from harness.grasp import run_grasp
     from harness.sim.hand import SimHand
 
@@ -37,13 +42,12 @@ def bench_tactile(frames: int = 2000) -> dict[str, float]:
     with SimHand(spec, seed=0) as hand:
         run_grasp(hand, find_builtin("cylinder"), spec)
         hand.let_go()
-        raw = _rate(lambda: hand.tactile.read(hand.object), frames)
-        full = _rate(hand.read_tactile, frames)
+        values, full = _rates((lambda: hand.tactile.read(hand.object), hand.read_tactile), frames)
         rays = hand.tactile.rays_cast
-        steps = _rate(lambda: hand.world.step(1), frames)
+        (steps,) = _rates((lambda: hand.world.step(1),), frames)
     return {
+        "tactile_values_per_s": round(values, 1),
         "tactile_frames_per_s": round(full, 1),
-        "tactile_raw_frames_per_s": round(raw, 1),
         "tactile_rays_per_frame": int(rays),
         "tactile_live_cells": int(hand.tactile.n_rays),
         "physics_steps_per_s": round(steps, 1),
@@ -52,7 +56,8 @@ def bench_tactile(frames: int = 2000) -> dict[str, float]:
 
 
 def bench_trial(seed: int = 1) -> dict[str, float]:
-    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored."""
+    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored: wall time,
+    the real hand's time for the same motion, and their ratio."""
     from harness.sim.hand import SimHand
     from harness.trial import run_trial
 
@@ -96,7 +101,8 @@ def random_models(count: int, seed: int = 0) -> dict[str, np.ndarray]:
 
 
 def bench_match(repeats: int = 5) -> dict[str, float]:
-    """Median query time of matching a trial's signature against 10, 100 and 1,000 models."""
+    """Median time of matching one trial's signature against 10, 100 and 1,000 models, and of
+    building each model index."""
     from harness.recognition.match import ModelIndex, match
     from harness.recognition.reconstruct import TrialSteps, reconstruct
     from harness.recognition.signature import signature
@@ -156,6 +162,11 @@ def bench_nightly(seeds: int = 2) -> dict[str, float]:
 
 BENCHES: dict[str, Callable[[], dict]] = {"tactile": bench_tactile, "trial": bench_trial, "match": bench_match,
                                           "nightly": bench_nightly}
+
+
+def what_it_times(name: str) -> str:
+    """A benchmark's docstring as one line: what ``bench --help`` says it times."""
+    return " ".join((BENCHES[name].__doc__ or "").replace("``", "").split())
 
 
 def run(only: tuple[str, ...] = ()) -> dict[str, float]:

@@ -27,7 +27,19 @@ class HarnessError(Exception):
 
 
 class ConfigError(HarnessError):
-    pass
+    """A refused setting. ``key`` is the dotted setting (``manipulation.cycles``) when the error
+    is about one, and ``reason`` the message without it, so a command can name the flag the
+    user typed instead."""
+
+    def __init__(self, message: str, key: str | None = None, reason: str | None = None):
+        super().__init__(message)
+        self.key = key
+        self.reason = reason if reason is not None else message
+
+    @classmethod
+    def about(cls, key: str, reason: str) -> "ConfigError":
+        """``ConfigError.about("manipulation.cycles", "must be positive")``."""
+        return cls(f"{key} {reason}", key, reason)
 
 
 class ObjectError(HarnessError):

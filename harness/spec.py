@@ -66,12 +66,16 @@ class SensorSpec:
                   "stiffness_n_per_m", "frame_rate_hz")
         _non_negative(self, "noise_counts", "threshold_counts")
         if not 0.0 <= self.dead_cell_fraction < 1.0:
-            raise ConfigError("sensor.dead_cell_fraction must be in [0, 1)")
+            raise ConfigError.about("sensor.dead_cell_fraction", "must be in [0, 1)")
         if not 0 < self.max_value <= 4095:
-            raise ConfigError("sensor.max_value must be in 1..4095 (12-bit cells)")
+            raise ConfigError.about("sensor.max_value", "must be in 1..4095 (12-bit cells)")
         knots = np.array(self.distal_stiffness_map, dtype=float).reshape(-1, 2)
         if len(knots) and (np.any(np.diff(knots[:, 0]) <= 0) or np.any(knots[:, 1] <= 0)):
-            raise ConfigError("sensor.distal_stiffness_map needs increasing positions and positive stiffnesses")
+            raise ConfigError.about("sensor.distal_stiffness_map", "needs increasing positions and positive stiffnesses")
+
+
+#: The fewest hull points of a simulated prism: fewer is not a solid the simulator can build.
+MIN_CONTOUR_POINTS = 8
 
 
 @dataclass(frozen=True)
@@ -100,6 +104,8 @@ class SimSpec:
         _positive(self, "timestep_s", "solver_iterations", "substeps_per_move", "object_mass_kg",
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
+        if self.contour_points < MIN_CONTOUR_POINTS:
+            raise ConfigError.about("sim.contour_points", f"must be at least {MIN_CONTOUR_POINTS} (a prism needs a hull)")
 
 
 @dataclass(frozen=True)
@@ -187,9 +193,9 @@ class ManipulationSpec:
         _positive(self, "delta_alpha_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
         _non_negative(self, "joint_margin_deg", "edge_margin_m")
         if self.force_min_n >= self.force_max_n:
-            raise ConfigError("manipulation.force_min_n must be below force_max_n")
+            raise ConfigError.about("manipulation.force_min_n", "must be below manipulation.force_max_n")
         if self.estimator not in ESTIMATORS:
-            raise ConfigError(f"manipulation.estimator must be one of {', '.join(ESTIMATORS)}")
+            raise ConfigError.about("manipulation.estimator", f"must be one of {', '.join(ESTIMATORS)}")
 
 
 @dataclass(frozen=True)
@@ -215,9 +221,9 @@ class MatchSpec:
         _positive(self, "spacing_mm", "arc_window_mm", "invariant_tol_mm", "chord_tol_mm", "point_tol_mm", "poly_degree",
                   "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm")
         if not 0.0 <= self.r2_min <= 1.0:
-            raise ConfigError("match.r2_min must be within 0..1")
+            raise ConfigError.about("match.r2_min", "must be within 0..1")
         if self.method not in ("paper", "pose"):
-            raise ConfigError("match.method must be 'paper' or 'pose'")
+            raise ConfigError.about("match.method", "must be 'paper' or 'pose'")
 
 
 @dataclass(frozen=True)
@@ -236,7 +242,7 @@ class TrialSpec:
             part.validate()
         m = self.manipulation
         if not m.force_min_n < self.grasp.force_desired_n < m.force_max_n:
-            raise ConfigError("grasp.force_desired_n must lie between manipulation.force_min_n and force_max_n")
+            raise ConfigError.about("grasp.force_desired_n", "must lie between manipulation.force_min_n and force_max_n")
         return self
 
     def to_dict(self) -> dict[str, Any]:
@@ -272,14 +278,15 @@ def build(cls: type[S], values: Mapping[str, Any], where: str = "") -> S:
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(values) - set(known))
     if unknown:
-        raise ConfigError(f"unknown setting {where}{unknown[0]!r}; known: {', '.join(sorted(known))}")
+        raise ConfigError.about(f"{where}{unknown[0]}", f"is not a setting; known{' in ' + where.rstrip('.') if where else ' sections'}: "
+                                f"{', '.join(sorted(known))}")
     kwargs = {}
     default = cls()
     for name, value in values.items():
         current = getattr(default, name)
         if dataclasses.is_dataclass(current):
             if not isinstance(value, Mapping):
-                raise ConfigError(f"setting {where}{name} must be a table")
+                raise ConfigError.about(f"{where}{name}", "must be a table (a section)")
             kwargs[name] = build(type(current), value, f"{where}{name}.")
         else:
             kwargs[name] = _coerce(value, current, f"{where}{name}")
@@ -310,19 +317,19 @@ def load_trial_spec(path: str | Path | None = None, overrides: Mapping[str, Any]
 def _coerce(value: Any, current: Any, name: str) -> Any:
     if isinstance(current, bool):
         if not isinstance(value, bool):
-            raise ConfigError(f"setting {name} must be true or false")
+            raise ConfigError.about(name, "must be true or false")
         return value
     if isinstance(current, int):
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"setting {name} must be a whole number")
+            raise ConfigError.about(name, "must be a whole number")
         return value
     if isinstance(current, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ConfigError(f"setting {name} must be a finite number")
+            raise ConfigError.about(name, "must be a finite number")
         return float(value)
     if isinstance(current, str):
         if not isinstance(value, str):
-            raise ConfigError(f"setting {name} must be a string")
+            raise ConfigError.about(name, "must be a string")
         return value
     return value
 
@@ -330,10 +337,18 @@ def _coerce(value: Any, current: Any, name: str) -> Any:
 def _positive(spec: Any, *names: str) -> None:
     for name in names:
         if not getattr(spec, name) > 0:
-            raise ConfigError(f"{type(spec).__name__}.{name} must be positive")
+            raise ConfigError.about(f"{_section(spec)}.{name}", "must be positive")
 
 
 def _non_negative(spec: Any, *names: str) -> None:
     for name in names:
         if getattr(spec, name) < 0:
-            raise ConfigError(f"{type(spec).__name__}.{name} must not be negative")
+            raise ConfigError.about(f"{_section(spec)}.{name}", "must not be negative")
+
+
+def _section(spec: Any) -> str:
+    """The config section of a spec part (``ManipulationSpec`` -> ``manipulation``), as users write it."""
+    for part in fields(TrialSpec):
+        if isinstance(spec, type(getattr(TrialSpec(), part.name))):
+            return part.name
+    return type(spec).__name__

@@ -26,6 +26,14 @@ STEP_FIELDS = {
     "p1": ("p1x", "p1z"), "p2": ("p2x", "p2z"), "s1": ("s1x", "s1z"), "s2": ("s2x", "s2z"),
     "n1": ("n1x", "n1z"), "n2": ("n2x", "n2z"), "est_origin": ("est_x", "est_z"),
 }
+#: Units of the stored step columns (after decoding: vectors keep their name, e.g. ``p1``).
+STEP_UNITS = {
+    **{name: "m" for name in ("p1", "p2", "s1", "s2", "est_origin", "u1", "u2", "d", "l1", "l2", "true_x", "true_z")},
+    **{name: "rad" for name in ("delta_alpha", "alpha", "delta_alpha_paper", "alpha_paper", "true_theta")},
+    **{name: "N" for name in ("force", "f1", "f2")},
+    **{name: "deg" for name in ("q", "q_cmd", "target")},
+    "hand_s": "s",
+}
 SCALARS = ("u1", "u2", "d", "l1", "l2", "delta_alpha", "alpha", "delta_alpha_paper", "alpha_paper", "force", "f1",
            "f2", "hand_s")
 
@@ -84,11 +92,30 @@ def _vec(values) -> str:
     return json.dumps([round(float(v), 6) for v in values])
 
 
+#: The latest recognition result of a trial (``harness recognize`` may add more than one).
+_LATEST = "(select {col} from results where results.trial_id = trials.id order by results.id desc limit 1)"
+
+
 def list_trials(db: sqlite_utils.Database, object_name: str | None = None, limit: int | None = None) -> list[dict]:
+    """Trials newest first, each with ``recognized``: the latest result's answer (None for
+    unknown, or a trial that was never recognised)."""
     where, args = ("object = ?", [object_name]) if object_name else (None, [])
     columns = ("id, object, backend, seed, status, steps, cycles_completed, reversals, alpha_min_deg, alpha_max_deg, "
-               "alpha_error_rms_deg, wall_s, hand_s, started")
+               f"alpha_error_rms_deg, wall_s, hand_s, started, {_LATEST.format(col='recognized')} as recognized")
     return list(db["trials"].rows_where(where, args, select=columns, order_by="id desc", limit=limit))
+
+
+def latest_result(db: sqlite_utils.Database, trial_id: int) -> dict[str, Any]:
+    """The latest recognition of a trial as the trial report has it (``recognized`` None when
+    unknown); empty when it was never recognised."""
+    rows = list(db.query("select recognized, candidates, reconstruction_rms_mm, method from results "
+                         "where trial_id = ? order by id desc limit 1", [trial_id]))
+    if not rows:
+        return {}
+    row = rows[0]
+    top = next((c for c in json.loads(row["candidates"] or "[]") if c.get("name") == row["recognized"]), {})
+    return {"recognized": row["recognized"], "score": top.get("score"), "r2": top.get("r2"),
+            "reconstruction_rms_mm": row["reconstruction_rms_mm"], "method": row["method"]}
 
 
 def load_trial(db: sqlite_utils.Database, trial_id: int, with_steps: bool = True) -> dict[str, Any]:

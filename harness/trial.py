@@ -299,18 +299,23 @@ def _truth(hand: Hand) -> tuple[float, float, float] | None:
 
 
 def summary(record: TrialRecord) -> dict:
-    """The figures a trial is judged by (JSON-ready)."""
-    alpha = np.array([s.alpha for s in record.steps]) if record.steps else np.zeros(0)
+    """The figures a trial is judged by (JSON-ready). The alpha range and error are those of the
+    estimator the spec reports (``manipulation.estimator``); both estimators' errors are kept."""
+    estimator = record.spec.manipulation.estimator
+    rolling = np.array([s.alpha for s in record.steps]) if record.steps else np.zeros(0)
     alpha_paper = np.array([s.alpha_paper for s in record.steps]) if record.steps else np.zeros(0)
+    alpha = alpha_paper if estimator == "paper" else rolling
     truth = [s.true_pose for s in record.steps]
     out = {
         "status": record.status,
+        "estimator": estimator,
         "steps": record.moves,
         "cycles_completed": record.cycles_completed,
         "reversals": len(record.reversals),
         "alpha_min_deg": _deg(alpha.min()) if alpha.size else None,
         "alpha_max_deg": _deg(alpha.max()) if alpha.size else None,
         "alpha_error_rms_deg": None,
+        "alpha_rolling_error_rms_deg": None,
         "alpha_paper_error_rms_deg": None,
         "true_alpha_min_deg": None,
         "true_alpha_max_deg": None,
@@ -321,8 +326,9 @@ def summary(record: TrialRecord) -> dict:
     if alpha.size and all(t is not None for t in truth):
         true_alpha = np.unwrap(np.array([t[2] for t in truth]))
         true_alpha = true_alpha - true_alpha[0]
-        out["alpha_error_rms_deg"] = _deg(np.sqrt(np.mean((alpha - true_alpha) ** 2)))
+        out["alpha_rolling_error_rms_deg"] = _deg(np.sqrt(np.mean((rolling - true_alpha) ** 2)))
         out["alpha_paper_error_rms_deg"] = _deg(np.sqrt(np.mean((alpha_paper - true_alpha) ** 2)))
+        out["alpha_error_rms_deg"] = out[f"alpha_{estimator}_error_rms_deg"]
         out["true_alpha_min_deg"] = _deg(true_alpha.min())
         out["true_alpha_max_deg"] = _deg(true_alpha.max())
     return out

@@ -38,7 +38,7 @@ def test_toml_file_then_overrides(tmp_path):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("[grasp]\nforce = 2\n", "unknown setting grasp.'force'"),
+    ("[grasp]\nforce = 2\n", "grasp.force is not a setting; known in grasp: delta_theta_deg"),
     ("[grasp]\nforce_desired_n = 'strong'\n", "finite number"),
     ("[grasp]\nforce_desired_n = -1\n", "positive"),
     ("[grasp\n", "not valid TOML"),

@@ -19,6 +19,9 @@ import click
 from harness.cli_util import emit, json_option, table
 from harness.errors import HandError
 
+#: A TCP port number (0: let the system pick a free one).
+PORT = click.IntRange(0, 65535)
+
 #: Flag name -> ``RealHand.open`` option, in the order ``--help`` lists them.
 CONNECTION_FLAGS = ("hand_config", "can_interface", "can_channel", "can_bitrate", "sdh_port", "tactile_port",
                     "emulate")
@@ -53,6 +56,13 @@ def connection_options(f):
     for option in reversed(options):
         wrapper = option(wrapper)
     return wrapper
+
+
+def fault_option(f):
+    """``--fault``, repeatable: what the emulated hand should get wrong (``harness.real.faults``)."""
+    return click.option("--fault", "faults", multiple=True, metavar="FAULT",
+                        help="Inject a fault into the emulated hand, e.g. no-reply:m@3, error:p@2=17, "
+                             "drop-frame@2 (repeatable).")(f)
 
 
 def _open(connection: dict, seed: int = 1):
@@ -212,15 +222,17 @@ def off(connection: dict, as_json: bool) -> None:
 @click.option("--transport", type=click.Choice(["tcp", "can"]), default="tcp", show_default=True,
               help="How the joint controller is served: a TCP port, or a python-can bus (e.g. socketcan "
                    "vcan0; python-can's virtual interface only reaches clients in this process).")
-@click.option("--sdh-tcp-port", type=int, default=0, show_default=True, help="TCP port of the joint controller (0: any free one).")
-@click.option("--tactile-tcp-port", type=int, default=0, show_default=True, help="TCP port of the DSACON32m (0: any free one).")
+@click.option("--sdh-tcp-port", type=PORT, default=0, show_default=True,
+              help="TCP port of the joint controller (0: any free one).")
+@click.option("--tactile-tcp-port", type=PORT, default=0, show_default=True,
+              help="TCP port of the DSACON32m (0: any free one).")
 @click.option("--can-interface", default="virtual", show_default=True, help="python-can interface with --transport can.")
 @click.option("--can-channel", default=None, help="CAN channel with --transport can (e.g. vcan0).")
-@click.option("--seed", type=int, default=1, show_default=True, help="Seed of the simulated hand's random streams.")
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=1, show_default=True,
+              help="Seed of the simulated hand's random streams.")
 @click.option("--object", "object_name", default=None, metavar="NAME",
               help="The emulated experimenter holds this object once the fingers face each other.")
-@click.option("--fault", "faults", multiple=True, metavar="FAULT",
-              help="Inject a fault, e.g. no-reply:m@3, error:p@2=17, drop-frame@2 (repeatable).")
+@fault_option
 @click.option("--serve-seconds", type=float, default=None, help="Stop after this long [default: until Ctrl-C].")
 @json_option
 def emulate(transport, sdh_tcp_port, tactile_tcp_port, can_interface, can_channel, seed, object_name, faults,

@@ -1,0 +1,188 @@
+"""``harness enroll``, ``objects``, ``forget`` and ``recognize``: the object models and matching
+against them."""
+
+from __future__ import annotations
+
+import click
+
+from harness.cli_util import columns, db_option, emit, json_option, table
+from harness.commands.options import TRIAL_ID, positive_mm
+from harness.errors import HarnessError
+
+
+def _families() -> str:
+    """Each built-in shape family with its parameters and defaults, for ``enroll --help``."""
+    from harness.recognition.shapes import SHAPES
+
+    lines = [f"  {kind.name}: {' '.join(f'{k}={v:g}' for k, v in kind.defaults.items())}  ({kind.summary})"
+             for kind in SHAPES.values()]
+    return "\n".join(lines)
+
+
+class _EnrollCommand(click.Command):
+    """``enroll``, whose help lists the shape families as the shapes module defines them."""
+
+    def format_epilog(self, ctx, formatter):
+        formatter.write_paragraph()
+        formatter.write_text("Shape families and their parameters (mm; the defaults shown):")
+        with formatter.indentation():
+            for line in _families().splitlines():
+                formatter.write_text(line.strip())
+
+
+@click.command(cls=_EnrollCommand)
+@click.argument("name")
+@click.option("--shape", "kind", default=None, metavar="KIND",
+              help="A built-in family: cylinder, ellipse, object-1, rounded-rect, polygon, superellipse, bean "
+                   "(parameters below).")
+@click.option("--param", "params", multiple=True, metavar="K=V", help="A shape parameter in mm (repeatable).")
+@click.option("--contour", "contour_path", type=click.Path(dir_okay=False), default=None,
+              help="A contour CSV: columns x_mm,y_mm, one point a row, closed.")
+@click.option("--mesh", "mesh_path", type=click.Path(dir_okay=False), default=None,
+              help="An STL/OBJ/PLY mesh in mm, prism axis along z; its section is the contour.")
+@click.option("--section-z", type=float, default=None, metavar="MM", help="Where to section the mesh (default mid-height).")
+@click.option("--from-trial", "trial_id", type=TRIAL_ID, default=None, metavar="ID",
+              help="What a stored trial reconstructed.")
+@click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction for --from-trial.")
+@click.option("--height", "height_mm", type=float, default=None, metavar="MM", callback=positive_mm,
+              help="Prism height (default 100 mm; a mesh's own height).")
+@db_option
+@json_option
+def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, method, height_mm, db_path, as_json):
+    """Enrol an object model under NAME, from exactly one source.
+
+    \b
+    Example:
+        harness enroll wide-ellipse --shape ellipse --param a=40 --param b=28
+        harness enroll cup --mesh cup.stl --section-z 40
+        harness enroll felt --from-trial 12
+    """
+    from harness.catalog import add_model
+    from harness.db import open_db
+    from harness.recognition import enroll as make
+
+    sources = [x is not None for x in (kind, contour_path, mesh_path, trial_id)]
+    if sum(sources) != 1:
+        raise click.UsageError("give exactly one of --shape, --contour, --mesh, --from-trial")
+    if params and kind is None:
+        raise click.UsageError("--param goes with --shape")
+    shape_params = _params(params)
+    db = open_db(db_path)
+    if kind is not None:
+        model = make.from_shape(name, kind, shape_params, height_mm)
+    elif contour_path is not None:
+        model = make.from_contour_file(name, contour_path, height_mm)
+    elif mesh_path is not None:
+        model = make.from_mesh(name, mesh_path, section_z, height_mm)
+    else:
+        model = _model_from_trial(db, name, trial_id, method, height_mm)
+    add_model(db, model)
+    row = {"name": model.name, "kind": model.kind, "params": model.params, "points": len(model.contour.points),
+           "height_mm": model.height_mm, "source": model.source}
+    emit(row, as_json, lambda r: click.echo(f"enrolled {r['name']} ({r['kind']}, {r['points']} points, "
+                                             f"{r['height_mm']:g} mm high) from {r['source']}"))
+
+
+def _params(items: tuple[str, ...]) -> dict[str, float]:
+    """``--param k=v`` items as numbers; nan and inf are not a size."""
+    import math
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise click.BadParameter(f"expected K=V, got {item!r}", param_hint="--param")
+        try:
+            number = float(value)
+        except ValueError:
+            raise click.BadParameter(f"expected K=V with a number, got {item!r}", param_hint="--param") from None
+        if not math.isfinite(number):
+            raise click.BadParameter(f"{key.strip()} must be a finite number, got {value.strip()}", param_hint="--param")
+        out[key.strip()] = number
+    return out
+
+
+def _model_from_trial(db, name, trial_id, method, height_mm):
+    from harness.recognition import enroll as make
+    from harness.recognition.reconstruct import TrialSteps, reconstruct
+    from harness.recognition.signature import signature
+    from harness.spec import MatchSpec
+    from harness.store import load_trial
+
+    trial = load_trial(db, trial_id)
+    method = method or MatchSpec().method
+    if len(trial["steps"]) < 10:
+        raise HarnessError(f"trial {trial_id} has too few steps to reconstruct a shape")
+    sig = signature(reconstruct(TrialSteps.from_steps(trial["steps"]), method))
+    return make.from_reconstruction(name, trial_id, [sig.curve1, sig.curve2], method, height_mm)
+
+
+@click.command("objects")
+@db_option
+@json_option
+def objects_command(db_path, as_json) -> None:
+    """List the enrolled object models (--json: an array of rows).
+
+    \b
+    Example:
+        harness objects --json
+    """
+    from harness.catalog import list_models
+    from harness.db import open_db
+
+    rows = list_models(open_db(db_path))
+    header = ("name", "kind", "parameters (mm)", "size (mm)", "height (mm)", "source")
+    emit(rows, as_json, lambda rows: columns("Object models", header, [_model_row(r) for r in rows]))
+
+
+def _model_row(r: dict) -> tuple[str, ...]:
+    params = " ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}" for k, v in (r["params"] or {}).items())
+    return (r["name"], r["kind"], params, f"{r['width_mm']:g} x {r['depth_mm']:g}", f"{r['height_mm']:g}", r["source"])
+
+
+@click.command()
+@click.argument("name")
+@db_option
+def forget(name, db_path) -> None:
+    """Remove an enrolled object model (stored trials keep their own copy of its contour).
+
+    \b
+    Example:
+        harness forget wide-ellipse
+    """
+    from harness.catalog import forget_model
+    from harness.db import open_db
+
+    forget_model(open_db(db_path), name)
+    click.echo(f"forgot {name}")
+
+
+@click.command()
+@click.argument("trial_id", type=TRIAL_ID)
+@click.option("--method", type=click.Choice(["paper", "pose"]), default=None, help="Reconstruction method.")
+@db_option
+@json_option
+def recognize(trial_id, method, db_path, as_json) -> None:
+    """Reconstruct and recognise a stored trial again, against today's models, without the hand
+    ("recognized" is null in --json when the answer is unknown).
+
+    \b
+    Example:
+        harness recognize 12 --method pose
+    """
+    from harness.db import open_db
+    from harness.recognize import recognize_stored
+    from harness.spec import MatchSpec
+
+    result = recognize_stored(open_db(db_path), trial_id, MatchSpec(), method)
+
+    def human(r):
+        rows = [("trial", str(r["trial_id"])), ("object", r["object"]), ("recognised", r["recognized"] or "unknown"),
+                ("method", r["method"])]
+        rows += [(f"candidate {k + 1}", f"{c['name']} score {c['score']:.2f} R^2 {c['r2']:.2f}")
+                 for k, c in enumerate(r["candidates"][:5])]
+        if r["reconstruction_rms_mm"] is not None:
+            rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS"))
+        table("Recognition", rows)
+
+    emit(result, as_json, human)

@@ -1,0 +1,155 @@
+"""``harness trial`` and ``harness grasp``: run Algorithm 1 (or its grasp phase) on a hand.
+
+A trial that ran is stored and printed whatever its status; one that did not end ``ok`` exits
+``exit_codes.TRIAL_NOT_OK`` (3), and Ctrl-C exits 130 wherever it lands (a trial under way is
+stored as ``aborted``). The trial command's options are a list of decorators, so a new option is
+one more line.
+"""
+
+from __future__ import annotations
+
+import click
+
+from harness import exit_codes, interrupt
+from harness.cli_util import config_option, db_option, emit, json_option, table
+from harness.commands.options import (
+    backend_option,
+    gui_option,
+    model_for,
+    object_options,
+    seed_option,
+    spec_from,
+    spec_options,
+)
+from harness.commands.views import trial_rows
+from harness.errors import HarnessError
+from harness.real.commands import connection_options, fault_option
+
+
+@click.command()
+@object_options
+@backend_option
+@seed_option
+@spec_options
+@db_option
+@connection_options
+@fault_option
+@gui_option
+@json_option
+def trial(object_name, object_file, backend, seed, config_path, settings, cycles, delta_theta, delta_alpha, rho,
+          force, mu, estimator, db_path, connection, faults, gui, as_json) -> None:
+    """Run a trial: grasp the object, roll it ccw then cw until a limit, repeat, store it.
+
+    Algorithm 1 of the paper with Table III's parameters; the record (every step's angles,
+    frames, contacts and estimates, and in sim the true pose) goes to the database. Exits 0 when
+    the trial ended ok, 3 when it ended error, dropped or aborted (its record is printed and
+    stored all the same), 130 on Ctrl-C.
+
+    \b
+    Example:
+        harness trial --object cylinder
+        harness trial --object ellipse --seed 4 --cycles 1 --json
+        harness trial --object cylinder --backend real --emulate --fault drop-frame@40
+    """
+    from harness.db import open_db, resolve_path
+    from harness.progress import trial_progress
+    from harness.runner import TrialInterrupted, run_and_store
+
+    model = model_for(db_path, object_name, object_file)
+    spec = spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
+                     rho=rho, force=force, mu=mu, estimator=estimator)
+    options = _hand_options(backend, connection, faults, gui)
+    db = open_db(db_path)
+    status = exit_codes.OK
+    interrupt.check()
+    try:
+        with trial_progress(spec.manipulation.cycles, enabled=not as_json) as on_step:
+            outcome = run_and_store(db, backend, model, spec, seed, on_step=_checked(on_step), **options)
+    except TrialInterrupted as stop:
+        click.echo(f"harness: trial {stop.outcome.trial_id} interrupted; stored as aborted in {resolve_path(db_path)}",
+                   err=True)
+        outcome, status = stop.outcome, exit_codes.INTERRUPTED
+    if status == exit_codes.OK and outcome.record.status != "ok":
+        status = exit_codes.TRIAL_NOT_OK
+    result = {**outcome.report, "picture": _picture(db, outcome.trial_id)}
+    emit(result, as_json, lambda r: table(f"Trial {r['trial_id']}", trial_rows(r, resolve_path(db_path))))
+    interrupt.check()
+    if status != exit_codes.OK:
+        raise click.exceptions.Exit(status)
+
+
+def _hand_options(backend: str, connection: dict, faults: tuple[str, ...], gui: bool) -> dict:
+    """What ``open_hand`` gets: the connection flags (real), the faults (emulated only), the GUI (sim)."""
+    options = dict(connection)
+    if faults:
+        if backend != "real" or not connection.get("emulate"):
+            raise click.UsageError("--fault goes with --backend real --emulate (or `harness emulate --fault`)")
+        from harness.real.faults import FaultPlan
+
+        FaultPlan(faults)  # refused before anything starts
+        options["emulate_faults"] = tuple(faults)
+    options["gui"] = gui
+    return options
+
+
+def _checked(on_step):
+    """The progress callback, plus a check for a Ctrl-C some library swallowed."""
+    def step(record):
+        interrupt.check()
+        if on_step is not None:
+            on_step(record)
+    return step
+
+
+def _picture(db, trial_id: int) -> str | None:
+    """Draw the trial's picture; a folder that cannot be written is said, not fatal (the trial
+    is stored already)."""
+    from harness.report.picture import trial_picture
+
+    try:
+        path = trial_picture(db, trial_id)
+    except HarnessError as exc:
+        click.echo(f"harness: warning: {exc}", err=True)
+        return None
+    return None if path is None else str(path)
+
+
+@click.command()
+@object_options
+@backend_option
+@seed_option
+@config_option
+@connection_options
+@db_option
+@gui_option
+@json_option
+def grasp(object_name: str | None, object_file: str | None, backend: str, seed: int, config_path: str | None,
+          connection: dict, db_path: str | None, gui: bool, as_json: bool) -> None:
+    """Run the grasp phase of Algorithm 1 (lines 1-5) and report the contacts.
+
+    Fingers 0 and 2 turn to face each other, the object is presented between them, and both
+    close by delta-theta per step until the mean pad force F_i reaches F^d.
+
+    \b
+    Example:
+        harness grasp --object ellipse --seed 3 --json
+    """
+    from harness.grasp import grasp_report, run_grasp
+    from harness.session import open_hand, resolve_spec
+
+    model = model_for(db_path, object_name, object_file)
+    spec = resolve_spec(config_path)
+    with open_hand(backend, spec, seed, **_hand_options(backend, connection, (), gui)) as hand:
+        result = run_grasp(hand, model, spec)
+    report = {"object": model.name, "backend": backend, "seed": seed, **grasp_report(result)}
+
+    def human(r):
+        rows = [("object", r["object"]), ("F_i", f"{r['force_n']:.2f} N after {r['steps']} steps")]
+        rows += [(p["name"], f"{p['contact_cells']} cells, {p['force_n']:.2f} N") for p in r["pads"] if p["contact_cells"]]
+        for key in ("p1", "p2"):
+            c = r["contacts"][key]
+            rows.append((key.upper(), "no contact" if c is None else f"{c['point_mm']} mm on {c['pad']}"))
+        table("Grasp", rows)
+
+    emit(report, as_json, human)
+

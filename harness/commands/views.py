@@ -1,0 +1,42 @@
+"""How a trial reads in a table: shared by ``harness trial`` (just run) and ``harness show`` (stored)."""
+
+from __future__ import annotations
+
+from harness.text import plural
+
+
+def _deg(r: dict, key: str) -> str:
+    return "n/a" if r.get(key) is None else f"{r[key]:+.1f} deg"
+
+
+def trial_rows(r: dict, where) -> list[tuple[str, str]]:
+    """Rows of the trial table from a trial's report (``runner``) or stored row (``store``)."""
+    estimator = r.get("estimator") or "rolling"
+    rows = [("object", r["object"]), ("status", r["status"] + (f" ({r['message']})" if r.get("message") else "")),
+            ("steps", f"{plural(r['steps'], 'move')}, {plural(r['cycles_completed'], 'cycle')}, "
+                      f"{plural(r['reversals'], 'reversal')}"),
+            (f"rotation ({'eq. 8' if estimator == 'paper' else 'estimate'})",
+             f"{_deg(r, 'alpha_min_deg')} .. {_deg(r, 'alpha_max_deg')}")]
+    if r.get("true_alpha_min_deg") is not None:
+        rows.append(("rotation (true)", f"{_deg(r, 'true_alpha_min_deg')} .. {_deg(r, 'true_alpha_max_deg')}"))
+        rows.append(("alpha error (RMS)", _alpha_error(r, estimator)))
+    if "recognized" in r:
+        found = r["recognized"] or "unknown"
+        detail = "" if r.get("score") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
+        rows.insert(1, ("recognised", found + detail))
+        if r.get("reconstruction_rms_mm") is not None:
+            rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))
+    rows.append(("time", f"{r['wall_s']:.1f} s here, {r['hand_s']:.1f} s on the real hand"))
+    rows.append(("stored", f"trial {r['trial_id']} in {where}"))
+    if r.get("picture"):
+        rows.append(("picture", r["picture"]))
+    return rows
+
+
+def _alpha_error(r: dict, estimator: str) -> str:
+    """The reported estimator's error first, the other one's in brackets."""
+    if estimator == "paper":
+        rolling = r.get("alpha_rolling_error_rms_deg")
+        other = "" if rolling is None else f" (rolling estimator: {rolling:.2f})"
+        return f"{r['alpha_error_rms_deg']:.1f} deg, eq. 8{other}"
+    return f"{r['alpha_error_rms_deg']:.2f} deg (eq. 8: {r['alpha_paper_error_rms_deg']:.1f})"

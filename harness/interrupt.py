@@ -1,0 +1,35 @@
+"""Ctrl-C, wherever it lands: a SIGINT handler installed before anything else is imported.
+
+Python leaves SIGINT ignored when it started ignored (a job started with ``&`` by a
+non-interactive shell), and a library's bare ``except:`` can swallow the ``KeyboardInterrupt``
+raised while it imports. Either way a trial used to run to the end and exit 0. The handler here
+raises ``KeyboardInterrupt`` *and* remembers the press, so a command can ``check()`` again at the
+points where it must stop (before a trial, at every step) and exit 130.
+"""
+
+from __future__ import annotations
+
+import signal
+
+_pressed = False
+
+
+def install() -> None:
+    """Take SIGINT for this process (only the main thread can)."""
+    signal.signal(signal.SIGINT, _handler)
+
+
+def _handler(signum, frame) -> None:
+    global _pressed
+    _pressed = True
+    raise KeyboardInterrupt
+
+
+def pressed() -> bool:
+    return _pressed
+
+
+def check() -> None:
+    """Raise ``KeyboardInterrupt`` if Ctrl-C was pressed, even if it was swallowed since."""
+    if _pressed:
+        raise KeyboardInterrupt
