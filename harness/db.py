@@ -6,7 +6,9 @@ writer, and sets a busy timeout so two processes that write at once wait for eac
 of failing. Every write happens inside ``with db.conn:`` (one transaction).
 
 Where: ``--db PATH``, else ``$HARNESS_DB``, else ``objects_db/harness.sqlite`` in the checkout.
-A path whose folder does not exist, or a file that is not a database, is a ``DatabaseError``.
+A path whose folder does not exist, a file that is not a database, another application's SQLite
+database (looked at read-only and left byte for byte as it was) or one of ours that lost a table
+is a ``DatabaseError``; nothing is created or changed in such a file.
 """
 
 from __future__ import annotations
@@ -88,16 +90,56 @@ def m005_trial_noise_and_run(db: sqlite_utils.Database) -> None:
     db["trials"].create_index(["run"])
 
 
+#: The tables the migrations make, each with the foreign key it must keep (None: none). A table
+#: that is missing afterwards was dropped by hand: sqlite-utils would recreate it on the next
+#: insert without its foreign key, so it is refused instead.
+TABLES = {"trials": None, "steps": "trials", "models": None, "signatures": "trials", "results": "trials"}
+
+
 def _migrate(db: sqlite_utils.Database) -> None:
-    """Apply pending migrations. Two processes opening a new database at once can both see a
-    migration pending; the second then fails on what the first created, and simply re-checks."""
+    """Apply pending migrations, all of them in one transaction (a failure leaves the file as it
+    was). Two processes opening a new database at once can both see a migration pending; the
+    second then fails on what the first created, and simply re-checks."""
     for attempt in range(3):
         try:
-            migrations.apply(db)
+            with db.atomic():
+                migrations.apply(db)
             return
         except sqlite3.OperationalError as exc:
             if "already exists" not in str(exc) or attempt == 2:
                 raise
+
+
+def _check_tables(db: sqlite_utils.Database, target: Path) -> None:
+    """Every table of the schema is there, with its foreign key (see ``TABLES``)."""
+    names = set(db.table_names())
+    for table, parent in TABLES.items():
+        if table not in names:
+            raise DatabaseError(f"{target} has lost its {table!r} table (dropped by hand?); restore the file "
+                                "from a backup or start a new database with --db")
+        if parent is not None and not any(fk.other_table == parent for fk in db[table].foreign_keys):
+            raise DatabaseError(f"{target}: table {table!r} has lost its foreign key to {parent!r}; "
+                                "restore the file from a backup or start a new database with --db")
+
+
+def _foreign(target: Path) -> list[str] | None:
+    """The tables of a database that is not ours (None when it is ours, new or empty), read
+    through a read-only connection so a foreign file's bytes are never touched."""
+    if not target.exists() or target.stat().st_size == 0:
+        return None
+    conn = sqlite3.connect(f"{target.resolve().as_uri()}?mode=ro", uri=True, timeout=BUSY_TIMEOUT_MS / 1000)
+    try:
+        tables = [r[0] for r in conn.execute("select name from sqlite_master where type = 'table'")]
+        if not tables:
+            return None
+        if Migrations.migrations_table in tables:
+            ours = conn.execute(f"select count(*) from {Migrations.migrations_table} where migration_set = ?",
+                                [migrations.name]).fetchone()[0]
+            if ours:
+                return None
+        return tables
+    finally:
+        conn.close()
 
 
 def resolve_path(path: str | os.PathLike | None = None) -> Path:
@@ -131,6 +173,11 @@ def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
 
 
 def _open(target: Path) -> sqlite_utils.Database:
+    foreign = _foreign(target)
+    if foreign is not None:
+        shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+        raise DatabaseError(f"{target} is another application's database (tables {shown}), not a harness one; "
+                            "it was left as it was: give a new file with --db")
     conn = sqlite3.connect(str(target), timeout=BUSY_TIMEOUT_MS / 1000)
     try:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
@@ -139,6 +186,7 @@ def _open(target: Path) -> sqlite_utils.Database:
         conn.execute("PRAGMA foreign_keys = ON")
         db = sqlite_utils.Database(conn)
         _migrate(db)
+        _check_tables(db, target)
         return db
     except BaseException:
         conn.close()

@@ -63,3 +63,16 @@ def nightly_progress(total: int, enabled: bool = True):
             bar.refresh()
 
         yield on_done
+
+
+@contextmanager
+def activity(text: str, enabled: bool = True):
+    """A spinner with a line of what is being done on stderr (off for --json or no TTY); yields
+    ``say(text)`` to change the line as the work moves on."""
+    if not enabled or not sys.stderr.isatty():
+        yield lambda _text: None
+        return
+    from rich.console import Console
+
+    with Console(stderr=True).status(text) as status:
+        yield status.update

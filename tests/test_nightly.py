@@ -99,14 +99,14 @@ def test_a_better_baseline_fails_the_run_naming_the_regression_and_an_equal_one_
     assert status == 0, err
     own = Path(json.loads(out)["folder"]) / "summary.json"
     better = json.loads(own.read_text())
-    cylinder = better["objects"]["cylinder"]
-    cylinder["reconstruction_rms_mm"] = round(cylinder["reconstruction_rms_mm"] / 4, 6)
+    for outcome in better["cells"]["cylinder"]["default"].values():
+        outcome["reconstruction_rms_mm"] = round(outcome["reconstruction_rms_mm"] / 4, 6)
     doctored = tmp_path / "better.json"
     doctored.write_text(json.dumps(better))
     status, out, err = _cli(*args, "--baseline", str(doctored))
     assert status == 1
     named = [line for line in err.splitlines() if line.startswith("harness: regression:")]
-    assert len(named) == 1 and "cylinder: reconstruction error" in named[0], err
+    assert len(named) == 1 and "cylinder at noise 'default': reconstruction error" in named[0], err
     assert json.loads(out)["regressions"] == [named[0].removeprefix("harness: regression: ")]
     status, out, err = _cli(*args)
     assert status == 0, err

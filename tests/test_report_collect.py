@@ -62,8 +62,20 @@ def test_every_trial_gets_its_picture_beside_the_record(capsys, tmp_path):
     status, out, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--json")
     assert status == 0, err
     picture = Path(json.loads(out)["picture"])
-    assert picture.parent == tmp_path / "reports" / "trials"
+    assert picture.parent.parent == tmp_path / "reports" / "trials"
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_two_databases_sharing_a_reports_folder_keep_their_own_pictures(capsys, tmp_path):
+    pictures = []
+    for name in ("a", "b"):
+        status, out, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--db",
+                                   str(tmp_path / f"{name}.sqlite"), "--json")
+        assert status == 0, err
+        record = json.loads(out)
+        assert record["trial_id"] == 1
+        pictures.append(Path(record["picture"]))
+    assert pictures[0] != pictures[1] and all(p.is_file() for p in pictures)
 
 
 def test_harness_report_writes_the_folder_and_its_numbers_are_the_stored_ones(stored, capsys, tmp_path):

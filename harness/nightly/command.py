@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from harness.cli_util import config_option, db_option, emit, json_option, table
+from harness.text import plural
 
 
 @click.command()
@@ -35,8 +36,10 @@ def nightly(objects, seeds, noise, workers, executor, address, out_dir, baseline
     """Run every object x seed x noise level, store every trial, write the report into a new
     timestamped folder of --out and compare its summary.json with the baseline.
 
-    Exits 1 naming each regression: an object's accuracy or ok fraction fell, or its median
-    reconstruction error grew by more than 0.25 mm or 20 % (harness.report.RegressionThresholds).
+    Compares per object and noise level, over the seeds both runs share; exits 1 naming each
+    regression: a cell's accuracy or ok fraction fell, or its median reconstruction error grew
+    by more than 0.25 mm or 20 % (harness.report.RegressionThresholds), or an object of the
+    baseline is missing. A cell only one run has (another noise plan) is named, not a failure.
 
     \b
     Example:
@@ -64,8 +67,11 @@ def nightly(objects, seeds, noise, workers, executor, address, out_dir, baseline
            "objects": {n: {k: b[k] for k in ("n", "ok", "accuracy", "reconstruction_rms_mm")}
                        for n, b in result.summary["objects"].items()},
            "baseline": None if result.baseline is None else str(result.baseline),
-           "regressions": list(result.regressions)}
+           "regressions": list(result.regressions), "compared": list(result.compared),
+           "not_compared": list(result.not_compared)}
     emit(out, as_json, _human)
+    for text in result.not_compared:
+        click.echo(f"harness: not compared: {text}", err=True)
     for text in result.regressions:
         click.echo(f"harness: regression: {text}", err=True)
     if result.regressions:
@@ -101,6 +107,7 @@ def _human(r: dict) -> None:
         error = "" if block["reconstruction_rms_mm"] is None else f", {block['reconstruction_rms_mm']:.2f} mm"
         rows.append((name, f"{accuracy} recognised of {block['ok']} ok / {block['n']}{error}"))
     rows.append(("baseline", r["baseline"] or "none (first run)"))
-    rows.append(("verdict", f"{len(r['regressions'])} regression(s)" if r["regressions"] else "no regression"))
+    rows.append(("compared", ", ".join(r["compared"]) or "nothing"))
+    rows.append(("verdict", plural(len(r["regressions"]), "regression") if r["regressions"] else "no regression"))
     rows.append(("report", r["index_html"]))
     table("Nightly", rows)

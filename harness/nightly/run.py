@@ -4,7 +4,8 @@ timestamped folder and compare its summary with a baseline.
 The baseline is a ``summary.json``: the one given, else the newest earlier run's in the same
 output folder (the first run has none and passes). What counts as worse is
 ``harness.report.RegressionThresholds``; the folder also gets ``nightly.json`` (the plan, the
-executor, the baseline and every regression found), so a red night can be read without logs.
+executor, the baseline, every regression found, and which (object, noise level) cells were
+compared over which seeds and which could not be), so a red night can be read without logs.
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ import sqlite_utils
 from harness.errors import ConfigError, HarnessError
 from harness.nightly.executors import Work, execute
 from harness.nightly.jobs import TrialJob, run_job
-from harness.report.summary import RegressionThresholds, compare, summarise
+from harness.report.cells import Comparison, compare_cells
+from harness.report.summary import RegressionThresholds, summarise
 from harness.runner import store_outcome
+from harness.text import plural
 from harness.trial import TrialRecord
 
 RUN_NAME = re.compile(r"^\d{8}T\d{6}Z(-\d+)?$")
@@ -38,6 +41,10 @@ class NightlyResult:
     regressions: tuple[str, ...]
     trial_ids: tuple[int, ...]
     wall_s: float
+    #: Cells (object, noise level) only one of the run and its baseline has, said in words.
+    not_compared: tuple[str, ...] = ()
+    #: The cells compared, as ``object/noise``.
+    compared: tuple[str, ...] = ()
 
 
 def run_nightly(db: sqlite_utils.Database, jobs: list[TrialJob], out_dir: Path, executor: str = "local",
@@ -68,16 +75,24 @@ def run_nightly(db: sqlite_utils.Database, jobs: list[TrialJob], out_dir: Path, 
     wall = time.perf_counter() - start
     data = collect(db, f"Nightly regression {folder.name}", run=folder.name)
     summary = summarise(data)
-    regressions = tuple(compare(summary, reference, limits)) if reference is not None else ()
-    notes = _notes(jobs, executor, workers, wall, baseline, regressions)
+    verdict = compare_cells(summary, reference, limits) if reference is not None else Comparison()
+    regressions = tuple(verdict.regressions)
+    notes = _notes(jobs, executor, workers, wall, baseline, regressions) + tuple(
+        f"Not compared: {text}" for text in verdict.not_compared)
     write_report(replace(data, notes=notes), folder)
     _write_json(folder / "nightly.json", {
         "run": folder.name, "executor": executor, "workers": workers, "address": address, "wall_s": round(wall, 3),
         "trials": len(jobs), "objects": sorted({j.model.name for j in jobs}),
         "seeds": sorted({j.seed for j in jobs}), "noise": sorted({j.noise for j in jobs}),
         "trial_ids": ids, "baseline": None if baseline is None else str(baseline),
-        "thresholds": limits.to_dict(), "regressions": list(regressions)})
-    return NightlyResult(folder.name, folder, summary, baseline, regressions, tuple(ids), wall)
+        "thresholds": limits.to_dict(), "regressions": list(regressions),
+        "compared": verdict.compared, "not_compared": verdict.not_compared})
+    return NightlyResult(folder.name, folder, summary, baseline, regressions, tuple(ids), wall,
+                         tuple(verdict.not_compared), tuple(map(_cell_name, verdict.compared)))
+
+
+def _cell_name(cell: dict) -> str:
+    return f"{cell['object']}/{cell['noise']}"
 
 
 def new_run_folder(out_dir: Path) -> Path:
@@ -123,11 +138,11 @@ def read_summary(path: Path) -> dict:
 
 
 def _notes(jobs, executor, workers, wall, baseline, regressions) -> tuple[str, ...]:
-    notes = [f"{len(jobs)} trials on the {executor} executor with {workers} worker(s) in {wall:.1f} s."]
+    notes = [f"{plural(len(jobs), 'trial')} on the {executor} executor with {plural(workers, 'worker')} in {wall:.1f} s."]
     if baseline is None:
         notes.append("No baseline: this is the first run in its folder, nothing to compare.")
     elif regressions:
-        notes += [f"Compared with {baseline}: {len(regressions)} regression(s)."]
+        notes += [f"Compared with {baseline}: {plural(len(regressions), 'regression')}."]
         notes += [f"REGRESSION {text}" for text in regressions]
     else:
         notes.append(f"Compared with {baseline}: no regression.")

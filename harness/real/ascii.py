@@ -11,6 +11,7 @@ Numbers are parsed strictly (no ``nan``, ``inf`` or ``1_0``, which Python's ``fl
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -19,6 +20,9 @@ import numpy as np
 from harness.errors import ControllerError, ProtocolError
 
 EOL = b"\r\n"
+#: The largest magnitude a whole-number reply may have (states, powers, counts: all small);
+#: beyond, casting to int would wrap.
+INT_RANGE = 2**31 - 1
 #: Longest reply line accepted; a stream without a newline for longer than this is garbled.
 MAX_LINE = 512
 #: Decimals written for angles, velocities and currents (0.001 deg is below the hand's 0.1 deg).
@@ -60,7 +64,10 @@ def parse_number(text: str, what: str = "value") -> float:
     text = text.strip()
     if not _NUMBER.match(text):
         raise ProtocolError(f"{what} {text!r} is not a number")
-    return float(text)
+    value = float(text)
+    if not math.isfinite(value):  # 1e999 matches the syntax and overflows to inf
+        raise ProtocolError(f"{what} {text!r} is out of range")
+    return value
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,8 @@ class Reply:
         values = self.floats(n)
         if not np.all(values == np.round(values)):
             raise ProtocolError(f"reply {self.line!r} should hold whole numbers")
+        if np.any(np.abs(values) > INT_RANGE):
+            raise ProtocolError(f"reply {self.line!r} holds a whole number out of range")
         return values.astype(int)
 
     def number(self) -> float:

@@ -116,6 +116,7 @@ def _load_ini(text: str, path: Path) -> dict[str, Any]:
 
 def resolve(options: Mapping[str, Any] | None = None, hand_config: str | Path | None = None) -> Connection:
     """Defaults, then the file, then the options that are not ``None``."""
+    _refuse_ports_with_emulate(options or {})
     values: dict[str, Any] = {}
     if hand_config is not None:
         values.update(load_file(hand_config))
@@ -124,6 +125,19 @@ def resolve(options: Mapping[str, Any] | None = None, hand_config: str | Path | 
     if unknown:
         raise ConfigError(f"unknown hand option {unknown[0]!r}; known: {', '.join(KNOWN)}")
     return Connection(**{name: _coerce(name, value) for name, value in values.items()}).validate()
+
+
+#: Where the controllers are: an emulated hand brings its own, so these are refused beside it.
+PORT_OPTIONS = ("can_interface", "can_channel", "sdh_port", "tactile_port")
+
+
+def _refuse_ports_with_emulate(options: Mapping[str, Any]) -> None:
+    """``--emulate`` with a port given as a flag used to ignore the port silently."""
+    given = [name for name in PORT_OPTIONS if options.get(name) is not None]
+    if options.get("emulate") and given:
+        flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        raise ConfigError(f"--emulate runs its own emulated controllers and takes no {flags}; drop one or the other "
+                          "(or point the flags at `harness emulate` in another terminal)")
 
 
 def _coerce(name: str, value: Any) -> Any:

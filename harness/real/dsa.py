@@ -71,7 +71,7 @@ class DSAClient:
         self.last_error = None
         for attempt in range(tries):
             if attempt:
-                log.warning("DSACON32m: no %s reply, asking again", pk.command_name(cmd))
+                log.info("DSACON32m: no %s reply, asking again", pk.command_name(cmd))
             self.link.send(pk.encode_packet(cmd, payload))
             deadline = time.monotonic() + self.timeout_s
             while (packet := self._next_packet(deadline)) is not None:
@@ -159,7 +159,7 @@ class DSAClient:
         self.last_error = None
         for attempt in range(1 + self.retries):
             if attempt:
-                log.warning("DSACON32m: the frame did not come, asking again")
+                log.info("DSACON32m: the frame did not come, asking again")
             self.flush()  # a late frame from an earlier request must not pass for this one
             self.configure(True, 0)
             frame = self._wait_frame(time.monotonic() + self.timeout_s)

@@ -8,8 +8,9 @@ end to end against it, faults included (``harness.real.faults``).
 The experimenter who holds the object is part of the emulated world: ``Emulator.experimenter``
 places the object and lets it go in the simulation, and ``RealHand`` calls it where a person
 would act. For an emulator in another process (``harness emulate --object NAME``) the
-experimenter presents the object on their own once the hand has turned into the two-finger
-pose, and keeps holding it.
+experimenter behaves like a person: presents the object on their own once the hand has turned
+into the two-finger pose, holds it while the fingers close, and lets go once the grip holds (the
+pads of both fingers at F^d, the grasp's own criterion).
 
 Deterministic for a seed: the simulation only advances on moves, tactile requests and the
 experimenter's actions, each counted, never on the clock (see ``emu_dsa`` for streaming).
@@ -23,7 +24,7 @@ import os
 import threading
 from typing import Any, Iterable
 
-from harness.errors import ProtocolError
+from harness.errors import HandError, ProtocolError
 from harness.hand import TWO_FINGER_KNUCKLE_DEG
 from harness.real import dsa_packets as pk
 from harness.real.emu_dsa import GREETING, DsaEmulation
@@ -44,6 +45,7 @@ class Experimenter:
         self.emulator = emulator
         self.auto_model = auto_model
         self.presented = None
+        self.released = False
 
     def present(self, model) -> None:
         emu = self.emulator
@@ -70,16 +72,43 @@ class Experimenter:
             return self.emulator.hand.object_dropped()
 
     def after_move(self) -> None:
-        """With ``auto_model``, present it once the fingers face each other (knuckle at 90 deg)."""
-        if self.auto_model is None or self.presented is not None:
+        """With ``auto_model``, as a person would: present it once the fingers face each other
+        (knuckle at 90 deg), then let go once both fingers grip it with F^d."""
+        if self.auto_model is None or self.released:
             return
+        hand = self.emulator.hand
         with self.emulator.lock:
-            knuckle = float(self.emulator.hand.joint_angles()[0])
-        if abs(knuckle - TWO_FINGER_KNUCKLE_DEG) < 1.0:
-            with self.emulator.lock:
-                self.emulator.hand.present_object(self.auto_model)
-            self.presented = self.auto_model
-            log.info("emulated experimenter holds the %s between fingers 0 and 2", self.auto_model.name)
+            if self.presented is None:
+                if abs(float(hand.joint_angles()[0]) - TWO_FINGER_KNUCKLE_DEG) < 1.0:
+                    hand.present_object(self.auto_model)
+                    self.presented = self.auto_model
+                    log.info("emulated experimenter holds the %s between fingers 0 and 2", self.auto_model.name)
+                return
+            if not grip_holds(hand, self.emulator.spec.grasp.force_desired_n):
+                return
+            hand.let_go()
+            self.released = True
+        log.info("emulated experimenter lets go of the %s: the grip holds", self.auto_model.name)
+
+
+#: The fraction of F^d at which the emulated experimenter feels the grip hold. The hand judges
+#: F^d from its pads' counts (thresholded, noisy), the experimenter from the solver's forces: the
+#: two differ by a few per cent, and letting go one closing step late leaves the hand rolling
+#: an object that is still held.
+GRIP_FELT = 0.9
+
+
+def grip_holds(hand, force_n: float) -> bool:
+    """Both fingers (0 and 2) press the object with about ``force_n`` (``GRIP_FELT``), by the
+    simulator's contact forces (no sensor noise drawn: the emulated world's random streams are
+    untouched)."""
+    from harness.pads import PADS
+
+    _, _, rotations, origins = hand.tactile.ray_segments()
+    forces = hand.tactile.pad_forces(hand.object, rotations, origins)
+    per_finger = {finger: sum(f for f, pad in zip(forces, PADS) if pad.finger == finger) for finger in (0, 2)}
+    log.debug("emulated experimenter feels %.2f N and %.2f N", per_finger[0], per_finger[2])
+    return all(f >= GRIP_FELT * force_n for f in per_finger.values())
 
 
 class Emulator:
@@ -115,13 +144,20 @@ class Emulator:
         sdh_port, tactile_port = self._ports
         try:
             if self.transport == "can":
-                bus = can.Bus(interface=self.can_interface, channel=self.can_channel, bitrate=1_000_000)
+                try:
+                    bus = can.Bus(interface=self.can_interface, channel=self.can_channel, bitrate=1_000_000)
+                except (can.CanError, ImportError, OSError, ValueError, TypeError) as exc:
+                    raise HandError(f"cannot serve on CAN interface {self.can_interface!r} channel "
+                                    f"{self.can_channel!r}: {exc}") from None
                 self.sdh_server = CanResponder(bus, self.sdh.handle).start()
             else:
                 self.sdh_server = TcpServer(self._serve_sdh, sdh_port, name="sdh").start()
             self._servers.append(self.sdh_server)
             self.tactile_server = TcpServer(self._serve_dsa, tactile_port, name="dsacon").start()
             self._servers.append(self.tactile_server)
+        except OSError as exc:  # a port in use, or not ours to bind
+            self.stop()
+            raise HandError(f"the emulator cannot open its ports: {exc.strerror or exc}") from None
         except Exception:
             self.stop()
             raise

@@ -33,6 +33,11 @@ from harness.errors import ConfigError
 
 SDH_KINDS = ("no-reply", "garble", "drop-can-frame", "error")
 DSA_KINDS = ("drop-frame", "corrupt-frame", "stop-streaming")
+#: The joint controller's ASCII commands a fault can aim at (those ``emu_sdh`` answers).
+SDH_COMMANDS = ("m", "p", "v", "a", "pos", "vel", "vlim", "alim", "p_min", "p_max", "state", "power", "temp",
+                "ilim", "igrip", "ihold", "ver", "ver_date", "id", "sn", "numaxis", "get_duration", "stop", "con", "vp")
+#: The largest occurrence a fault may name: a whole trial sends a few thousand commands.
+MAX_OCCURRENCE = 1_000_000
 _SYNTAX = re.compile(r"^([a-z-]+)(?::([a-z_]+))?@(\d+)(\+?)(?:=(\d+))?$")
 
 
@@ -67,6 +72,11 @@ def parse_fault(text: str) -> Fault:
         raise ConfigError(f"fault {text!r}: only error faults take =CODE")
     if int(at) < 1:
         raise ConfigError(f"fault {text!r}: occurrences count from 1")
+    if int(at) > MAX_OCCURRENCE:
+        raise ConfigError(f"fault {text!r}: @{at} would never fire (a trial sends fewer than "
+                          f"{MAX_OCCURRENCE:,} of anything)")
+    if command is not None and command not in SDH_COMMANDS:
+        raise ConfigError(f"fault {text!r}: the SDH has no command {command!r}; known: {', '.join(SDH_COMMANDS)}")
     return Fault(kind, int(at), command, bool(onwards), int(code) if code else 17)
 
 

@@ -93,7 +93,7 @@ class SDHClient:
         last: HandError | None = None
         for attempt in range(tries):
             if attempt:
-                log.warning("retrying %r after: %s", line, last)
+                log.info("retrying %r after: %s", line, last)  # the final error says it once
                 self.resync()
             self._discard()
             self.link.send(encode_line(line))

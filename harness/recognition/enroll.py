@@ -20,13 +20,23 @@ from harness.recognition.models import DEFAULT_HEIGHT_MM, ObjectModel
 from harness.recognition.shapes import build_shape, make_contour
 
 
+def _height(height_mm: float | None, default: float = DEFAULT_HEIGHT_MM) -> float:
+    """The prism height: the default when none is given; nan, inf, zero and negatives are refused
+    (a height of 0 used to become 100 mm silently)."""
+    if height_mm is None:
+        return default
+    if not (np.isfinite(height_mm) and height_mm > 0):
+        raise ObjectError(f"height must be a positive number of mm, got {height_mm:g}")
+    return float(height_mm)
+
+
 def from_shape(name: str, kind: str, params: dict[str, float], height_mm: float | None = None) -> ObjectModel:
     contour, resolved = build_shape(kind, params)
-    return ObjectModel(name, kind, contour, height_mm or DEFAULT_HEIGHT_MM, resolved, f"shape {kind}")
+    return ObjectModel(name, kind, contour, _height(height_mm), resolved, f"shape {kind}")
 
 
 def from_contour_file(name: str, path: str | Path, height_mm: float | None = None) -> ObjectModel:
-    return ObjectModel(name, "contour", read_contour_csv(path), height_mm or DEFAULT_HEIGHT_MM, {}, f"contour {path}")
+    return ObjectModel(name, "contour", read_contour_csv(path), _height(height_mm), {}, f"contour {path}")
 
 
 def from_mesh(name: str, path: str | Path, section_z_mm: float | None = None, height_mm: float | None = None) -> ObjectModel:
@@ -52,7 +62,7 @@ def from_mesh(name: str, path: str | Path, section_z_mm: float | None = None, he
         raise ObjectError(f"{path}: the section at z = {z:g} mm is not a closed outline")
     outline = max(polygons, key=lambda p: p.area)
     contour = make_contour(np.array(outline.exterior.coords), str(path))
-    return ObjectModel(name, "mesh", contour, height_mm or float(hi - lo), {"section_z_mm": round(z, 4)},
+    return ObjectModel(name, "mesh", contour, _height(height_mm, float(hi - lo)), {"section_z_mm": round(z, 4)},
                        f"mesh {path}")
 
 
@@ -65,5 +75,5 @@ def from_reconstruction(name: str, trial_id: int, curves_mm: list[np.ndarray], m
         raise ObjectError(f"trial {trial_id} reconstructed too few points to make a model")
     hull = points[ConvexHull(points).vertices]
     contour = make_contour(hull, f"trial {trial_id}")
-    return ObjectModel(name, "reconstructed", contour, height_mm or DEFAULT_HEIGHT_MM,
+    return ObjectModel(name, "reconstructed", contour, _height(height_mm),
                        {"trial": trial_id, "method": method}, f"trial {trial_id} ({method})")

@@ -72,20 +72,32 @@ def resample_closed(points: np.ndarray, n: int) -> np.ndarray:
     return np.stack([np.interp(t, s, closed[:, 0]), np.interp(t, s, closed[:, 1])], -1)
 
 
+#: Two points this close (mm, each coordinate, absolute: a contour far from the origin is as
+#: closed as one at it) are the same point.
+CLOSE_TOL_MM = 1e-6
+#: The most points a contour may have: PyBullet fails to build the exact mesh of a 100,000-point
+#: prism (30,000 worked), so a finer outline is refused with a clear error.
+MAX_POINTS = 20_000
+
+
 def make_contour(points: np.ndarray, name: str = "contour") -> Contour:
     """Check and normalise raw points into a ``Contour`` (or raise ``ObjectError``).
 
-    A contour is closed when its last point repeats the first, or when the gap from the last
-    point back to the first is no longer than the longest other segment; an open polyline is
+    A contour is closed when its last point repeats the first (within ``CLOSE_TOL_MM``), or
+    when the gap from the last point back to the first is no longer than the longest other segment; an open polyline is
     refused rather than silently closed. It must be simple (no self-intersection) and enclose
     an area.
     """
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ObjectError(f"{name}: a contour needs (x, y) pairs, got shape {pts.shape}")
+    if len(pts) > MAX_POINTS:
+        raise ObjectError(f"{name}: {len(pts):,} points; a contour may have at most {MAX_POINTS:,} "
+                          "(the simulator cannot build a finer prism); resample it")
     if not np.all(np.isfinite(pts)):
         raise ObjectError(f"{name}: contour has non-finite coordinates")
-    if len(pts) >= 2 and np.allclose(pts[0], pts[-1], atol=1e-9):
+    closed = len(pts) >= 2 and bool(np.all(np.abs(pts[0] - pts[-1]) <= CLOSE_TOL_MM))
+    if closed:  # the first point repeated: closed as written, whatever its closing edge's length
         pts = pts[:-1]
     keep = np.ones(len(pts), dtype=bool)
     keep[1:] = np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9
@@ -94,7 +106,7 @@ def make_contour(points: np.ndarray, name: str = "contour") -> Contour:
         raise ObjectError(f"{name}: a contour needs at least 3 distinct points, got {len(pts)}")
     segments = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     gap = float(np.linalg.norm(pts[-1] - pts[0]))
-    if len(pts) > 3 and gap > segments.max() * (1.0 + 1e-9):
+    if not closed and len(pts) > 3 and gap > segments.max() * (1.0 + 1e-9):
         raise ObjectError(
             f"{name}: contour is not closed: {gap:.3g} mm from the last point back to the first "
             f"(longest segment {segments.max():.3g} mm); repeat the first point at the end to close it"
@@ -156,6 +168,9 @@ def polygon(n: int = 6, r: float = 40.0, fillet: float = 6.0, points: int = DEFA
     n = int(n)
     if n < 3:
         raise ObjectError("polygon: n must be at least 3")
+    inradius = r * np.cos(np.pi / n)
+    if fillet >= inradius:
+        raise ObjectError(f"polygon: fillet must be below the inradius r cos(pi/n) = {inradius:.3g} mm")
     corners = np.stack([r * np.cos(2 * np.pi * np.arange(n) / n), r * np.sin(2 * np.pi * np.arange(n) / n)], -1)
     rounded = Polygon(corners).buffer(-fillet, join_style="mitre").buffer(fillet, quad_segs=64) if fillet > 0 else Polygon(corners)
     return resample_closed(np.array(rounded.exterior.coords)[:-1], points)

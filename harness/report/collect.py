@@ -122,4 +122,5 @@ def alpha_track(db: sqlite_utils.Database, trial_id: int) -> AlphaTrack:
         truth = np.degrees(theta - theta[0])
     return AlphaTrack(trial_id=trial_id, object=trial["object"], step=np.array([s["i"] for s in steps]),
                       alpha_deg=np.degrees([s["alpha"] for s in steps]), true_alpha_deg=truth,
-                      alpha_paper_deg=np.degrees([s["alpha_paper"] for s in steps]))
+                      alpha_paper_deg=np.degrees([s["alpha_paper"] for s in steps]),
+                      reported=json.loads(trial["spec"] or "{}").get("manipulation", {}).get("estimator", "rolling"))

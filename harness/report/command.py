@@ -30,6 +30,7 @@ def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
     """
     from harness.db import open_db
     from harness.errors import HarnessError
+    from harness.progress import activity
     from harness.report import write_report
     from harness.report.collect import collect
     from harness.report.picture import reports_dir
@@ -37,14 +38,16 @@ def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
 
     since = _date(since)
     db = open_db(db_path)
-    data = collect(db, title, since, list(objects), run, notes=(_command_note(since, objects, run),))
-    if not data.trials:
-        raise HarnessError("no stored trials match; run `harness trial` or widen --since/--object/--run")
     folder = Path(out_dir) if out_dir else reports_dir() / "report"
-    try:
-        paths = write_report(data, folder)
-    except OSError as exc:
-        raise HarnessError(f"cannot write the report in {folder}: {exc.strerror or exc}") from None
+    with activity("reading the stored trials", enabled=not as_json) as say:
+        data = collect(db, title, since, list(objects), run, notes=(_command_note(since, objects, run),))
+        if not data.trials:
+            raise HarnessError("no stored trials match; run `harness trial` or widen --since/--object/--run")
+        say(f"drawing the figures of {len({t.id for t in data.trials})} trials into {folder}")
+        try:
+            paths = write_report(data, folder)
+        except OSError as exc:
+            raise HarnessError(f"cannot write the report in {folder}: {exc.strerror or exc}") from None
     totals = summarise(data)["totals"]
     result = {"folder": str(folder), "index_html": str(paths["index_html"]), "report_md": str(paths["report_md"]),
               "summary": str(paths["summary"]), "figures": len([k for k in paths if k not in

@@ -159,6 +159,8 @@ class AlphaTrack:
     alpha_deg: np.ndarray
     true_alpha_deg: np.ndarray | None
     alpha_paper_deg: np.ndarray
+    #: The estimator the trial reported (``manipulation.estimator``): its curve is drawn solid.
+    reported: str = "rolling"
 
     def __post_init__(self):
         object.__setattr__(self, "trial_id", int(self.trial_id))

@@ -3,8 +3,8 @@
 A recognised trial gets its Fig. 9 (model, reconstructed f1/f2 points, extremes, the matched
 model where the matcher placed it); a trial without a reconstruction (dropped, aborted, too
 short) gets its orientation track instead, which shows where it went wrong. Pictures go to
-``<reports>/trials/trial-<id>.png``; ``<reports>`` is ``$HARNESS_REPORTS`` or the checkout's
-``reports/`` folder.
+``<reports>/trials/<database>-<hash>/trial-<id>.png`` (one folder per database file);
+``<reports>`` is ``$HARNESS_REPORTS`` or the checkout's ``reports/`` folder.
 """
 
 from __future__ import annotations
@@ -25,6 +25,17 @@ def reports_dir() -> Path:
     return Path(env) if env else DEFAULT_REPORTS
 
 
+def database_folder(db: sqlite_utils.Database) -> str:
+    """A folder name of its own for each database file (its stem and a short hash of its full
+    path), so two databases sharing a reports folder do not overwrite each other's trial-7.png."""
+    import hashlib
+
+    rows = [r for r in db.conn.execute("PRAGMA database_list") if r[1] == "main"]
+    path = rows[0][2] if rows and rows[0][2] else ":memory:"
+    stem = Path(path).stem if path != ":memory:" else "memory"
+    return f"{stem}-{hashlib.sha256(str(Path(path).resolve()).encode()).hexdigest()[:8]}"
+
+
 def trial_picture(db: sqlite_utils.Database, trial_id: int, folder: Path | None = None) -> Path | None:
     """Draw the trial's picture; None when it has nothing to draw (no steps).
 
@@ -33,7 +44,7 @@ def trial_picture(db: sqlite_utils.Database, trial_id: int, folder: Path | None 
     from harness.report import plots
     from harness.report.collect import alpha_track, shape_figure
 
-    target = (folder or reports_dir() / "trials") / f"trial-{trial_id}.png"
+    target = (folder or reports_dir() / "trials" / database_folder(db)) / f"trial-{trial_id}.png"
     shape = shape_figure(db, trial_id)
     track = None if shape is not None else alpha_track(db, trial_id)
     if shape is None and not track.step.size:

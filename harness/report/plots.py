@@ -193,8 +193,11 @@ def alpha_figure(track: AlphaTrack) -> Figure:
             style.no_data(ax)
         if truth is not None:
             ax.plot(track.step, truth, color=style.TRUE_ALPHA, linewidth=2.2, label="true (simulator)")
-        for values, colour, dash, name in ((track.alpha_deg, style.ESTIMATE, "-", "estimate"),
-                                           (track.alpha_paper_deg, style.PAPER_ESTIMATE, "--", "eq. 8 estimate")):
+        paper = track.reported == "paper"
+        for values, colour, dash, name in ((track.alpha_deg, style.ESTIMATE, "--" if paper else "-",
+                                            "rolling estimate" if paper else "estimate"),
+                                           (track.alpha_paper_deg, style.PAPER_ESTIMATE, "-" if paper else "--",
+                                            "eq. 8 estimate (reported)" if paper else "eq. 8 estimate")):
             label = name
             if truth is not None:
                 diff = values - truth

@@ -8,7 +8,9 @@
   ``methods[m]`` with the same figures for each reconstruction method present;
 * ``totals``: the same pooled over all objects, the noise levels run, and the wall and hand
   time spent;
-* ``confusion``: true object x recognised counts over ok trials, 'unknown' the last column.
+* ``confusion``: true object x recognised counts over ok trials, 'unknown' the last column;
+* ``cells``: object -> noise level -> seed -> that trial's outcome, for the nightly's
+  like-with-like comparison (``harness.report.cells``).
 
 Only ok trials count towards accuracy and error: a dropped or aborted trial covered a different
 stretch of boundary (or none), so its numbers say little about recognition. The not-ok ones are
@@ -26,6 +28,8 @@ from dataclasses import asdict, dataclass
 from statistics import median
 
 from harness.errors import ConfigError
+from harness.text import plural
+from harness.report.cells import cells
 from harness.report.data import DEFAULT_METHOD, METHODS, STATUSES, UNKNOWN, ReportData, TrialRow
 
 SCHEMA = 1
@@ -61,7 +65,8 @@ def summarise(data: ReportData, method: str | None = None) -> dict:
     true, recognised, counts = confusion(data.trials, method)
     return {"schema": SCHEMA, "title": data.title, "created": data.created, "method": method,
             "objects": objects, "totals": totals,
-            "confusion": {"true": true, "recognised": recognised, "counts": counts}}
+            "confusion": {"true": true, "recognised": recognised, "counts": counts},
+            "cells": cells(primary)}
 
 
 def confusion(trials, method: str) -> tuple[list[str], list[str], list[list[int]]]:
@@ -147,7 +152,7 @@ def compare(current: dict, baseline: dict, thresholds: RegressionThresholds | No
     for name, base in baseline["objects"].items():
         cur = current["objects"].get(name)
         if cur is None or not cur.get("n"):
-            found.append(f"{name}: missing from this run (the baseline had {base.get('n', 0)} trials)")
+            found.append(f"{name}: missing from this run (the baseline had {plural(base.get('n', 0), 'trial')})")
             continue
         found.extend(f"{name}: {text}" for text in _object_regressions(cur, base, limits))
     return found

@@ -1,0 +1,176 @@
+"""Issue 12's refusals: every bad input gives one line ``harness: error: ...`` and a non-zero exit,
+never a traceback, and leaves the database's rows (and a foreign file's bytes) as they were."""
+
+import hashlib
+import json
+import sqlite3
+
+import numpy as np
+import pytest
+
+from conftest import run_cli
+from harness.db import open_db, resolve_path
+from harness.errors import ObjectError, ProtocolError
+from harness.real.ascii import parse_number, parse_reply
+from harness.recognition.shapes import make_contour
+
+
+def _rows(path) -> dict:
+    """Every row of every table: what a refusal must leave alone."""
+    conn = sqlite3.connect(path)
+    try:
+        tables = [r[0] for r in conn.execute("select name from sqlite_master where type = 'table' order by name")]
+        return {t: conn.execute(f"select * from [{t}] order by rowid").fetchall() for t in tables}
+    finally:
+        conn.close()
+
+
+def _refused(capsys, *argv):
+    """Run the CLI; assert it refused in one line; return that line."""
+    status, out, err = run_cli(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert status not in (0, 3, 130), (status, err)
+    assert "Traceback" not in err and len(lines) == 1 and lines[0].startswith("harness: error:"), err
+    return lines[0]
+
+
+@pytest.fixture
+def stored_trial(capsys):
+    """A database with one short stored trial (id 1)."""
+    status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--json")
+    assert status == 0, err
+    return resolve_path()
+
+
+@pytest.mark.parametrize("argv, says", [
+    (("enroll", "x", "--shape", "polygon", "--param", "r=10", "--param", "fillet=20"), "fillet must be below"),
+    (("enroll", "x", "--shape", "cylinder", "--height", "nan"), "--height"),
+    (("enroll", "x", "--shape", "cylinder", "--height", "inf"), "--height"),
+    (("enroll", "x", "--shape", "cylinder", "--height", "-1"), "--height"),
+    (("enroll", "x", "--shape", "cylinder", "--height", "0"), "--height"),
+    (("enroll", "x", "--shape", "cylinder", "--param", "r=nan"), "--param"),
+    (("trial", "--object", "cylinder", "--seed", "-1"), "--seed"),
+    (("trial", "--object", "cylinder", "--seed", "1180591620717411303424"), "--seed"),
+    (("show", "1180591620717411303424"), "TRIAL_ID"),
+    (("recognize", "1180591620717411303424"), "TRIAL_ID"),
+    (("enroll", "x", "--from-trial", "1180591620717411303424"), "--from-trial"),
+    (("trial", "--object", "cylinder", "--set", "sim.contour_points=2"), "--set sim.contour_points must be at least"),
+    (("trial", "--object", "cylinder", "--cycles", "0"), "--cycles must be positive"),
+    (("trial", "--object", "cylinder", "--set", "manipulation.cycle=1"), "--set manipulation.cycle is not a setting"),
+    (("emulate", "--sdh-tcp-port", "99999"), "--sdh-tcp-port"),
+    (("emulate", "--transport", "can", "--can-interface", "bogus", "--serve-seconds", "0"), "CAN interface 'bogus'"),
+    (("trial", "--object", "cylinder", "--backend", "real", "--emulate", "--fault", "no-reply:bogus@1"),
+     "no command 'bogus'"),
+    (("trial", "--object", "cylinder", "--backend", "real", "--emulate", "--fault", "no-reply:m@99999999999"),
+     "would never fire"),
+    (("trial", "--object", "cylinder", "--fault", "drop-frame@2"), "--fault goes with"),
+    (("hand", "read", "--emulate", "--tactile-port", "socket://127.0.0.1:1"), "takes no --tactile-port"),
+])
+def test_a_bad_input_is_one_line_and_changes_no_row(capsys, stored_trial, argv, says):
+    before = _rows(stored_trial)
+    line = _refused(capsys, *argv)
+    assert says in line
+    assert _rows(stored_trial) == before
+
+
+def test_show_prints_a_stored_trial_as_a_table(capsys, stored_trial):
+    status, out, err = run_cli(capsys, "show", "1")
+    assert status == 0, err
+    assert "77 moves" in out or "moves" in out and "recognised" in out
+
+
+def test_a_contour_with_too_many_points_is_refused(capsys, tmp_path):
+    t = np.linspace(0, 2 * np.pi, 100_000, endpoint=False)
+    path = tmp_path / "fine.csv"
+    path.write_text("x_mm,y_mm\n" + "\n".join(f"{40 * np.cos(a):.6f},{40 * np.sin(a):.6f}" for a in t) + "\n")
+    assert "at most 20,000" in _refused(capsys, "trial", "--object-file", str(path))
+
+
+@pytest.mark.parametrize("points", [
+    [(0, 0), (10, 0), (10, 10), (0, 10), (0, 0)],  # a square, first point repeated
+    [(0, 0), (1, 0), (1, 30), (0, 0)],  # its closing edge is its longest
+])
+def test_a_contour_that_repeats_its_first_point_is_closed(points):
+    assert make_contour(np.array(points, dtype=float)).area > 0
+
+
+def test_a_circle_far_from_the_origin_is_closed():
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    circle = np.stack([1e6 + 40 * np.cos(t), 1e6 + 40 * np.sin(t)], -1)
+    assert make_contour(circle).area == pytest.approx(np.pi * 40 ** 2, rel=1e-3)
+
+
+def test_an_open_polyline_is_still_refused():
+    with pytest.raises(ObjectError, match="not closed"):
+        make_contour(np.array([(0, 0), (10, 0), (10, 10), (0, 10), (0, 40)], dtype=float))
+
+
+@pytest.mark.parametrize("schema", ["create table customers (id integer primary key, name text)",
+                                    "create table models (id integer primary key, colour text)"])
+def test_a_foreign_database_is_refused_and_its_bytes_are_unchanged(capsys, tmp_path, schema):
+    path = tmp_path / "theirs.sqlite"
+    conn = sqlite3.connect(path)
+    conn.execute(schema)
+    conn.execute("insert into " + schema.split()[2] + " values (1, 'x')")
+    conn.commit()
+    conn.close()
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    assert "another application's database" in _refused(capsys, "objects", "--db", str(path))
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["theirs.sqlite"]
+
+
+def test_migrations_apply_in_one_transaction(tmp_path):
+    """A harness database whose later migration fails keeps none of the pending ones."""
+    path = tmp_path / "half.sqlite"
+    open_db(path).conn.close()
+    conn = sqlite3.connect(path)
+    conn.execute("delete from _sqlite_migrations where name in ('m002_step_pose', 'm003_models_and_results')")
+    conn.execute("alter table steps drop column est_x")  # m002 must add it again...
+    conn.commit()  # ... but m003 fails: its tables exist
+    before = _rows(path)
+    conn.close()
+    with pytest.raises(Exception):
+        open_db(path)
+    assert _rows(path) == before
+
+
+def test_a_dropped_steps_table_is_refused_not_recreated(capsys, tmp_path):
+    path = tmp_path / "h.sqlite"
+    open_db(path).conn.close()
+    conn = sqlite3.connect(path)
+    conn.execute("drop table steps")
+    conn.commit()
+    conn.close()
+    assert "lost its 'steps' table" in _refused(capsys, "objects", "--db", str(path))
+    assert "steps" not in _rows(path)
+
+
+@pytest.mark.parametrize("text", ["1e999", "-1e999", "9" * 400])
+def test_the_wire_parser_refuses_numbers_that_overflow(text):
+    with pytest.raises(ProtocolError):
+        parse_number(text)
+
+
+def test_whole_numbers_out_of_range_are_a_protocol_error():
+    with pytest.raises(ProtocolError):
+        parse_reply("STATE=1e300,0,0,0,0,0,0").ints(7)
+    assert list(parse_reply("STATE=1,0,0,0,0,0,6").ints(7)) == [1, 0, 0, 0, 0, 0, 6]
+
+
+def test_a_can_timeout_is_one_line_without_verbose(capsys):
+    line = _refused(capsys, "hand", "info", "--can-interface", "virtual", "--can-channel", "nobody-answers")
+    assert "no reply to 'ver'" in line
+
+
+@pytest.mark.parametrize("argv", [
+    ("trial", "--object", "cylinder", "--delta-theta", "1e3", "--json"),
+    ("trial", "--object", "cylinder", "--backend", "real", "--emulate", "--fault", "error:p@3=17", "--json"),
+])
+def test_a_trial_that_does_not_end_ok_exits_3_and_prints_its_record(capsys, argv):
+    status, out, err = run_cli(capsys, *argv)
+    assert status == 3, err
+    record = json.loads(out)
+    assert record["status"] in ("error", "dropped", "aborted") and record["trial_id"] >= 1
+    stored = open_db()["trials"].get(record["trial_id"])
+    assert stored["status"] == record["status"]
