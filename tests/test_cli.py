@@ -75,3 +75,61 @@ def test_a_contour_file_object_can_be_grasped(capsys, tmp_path):
     status, out, err = run_cli(capsys, "grasp", "--object-file", str(path), "--json")
     assert status == 0, err
     assert json.loads(out)["object"] == "squircle"
+
+
+def test_estimator_paper_reports_eq_8s_alpha_and_rolling_the_rolling_one(capsys):
+    reports = {}
+    for estimator in ("rolling", "paper"):
+        status, out, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--estimator", estimator,
+                                   "--json")
+        assert status == 0, err
+        reports[estimator] = json.loads(out)
+    rolling, paper = reports["rolling"], reports["paper"]
+    assert rolling["steps"] == paper["steps"]  # the same trial, reported by another estimator
+    assert (rolling["estimator"], paper["estimator"]) == ("rolling", "paper")
+    assert paper["alpha_min_deg"] != rolling["alpha_min_deg"]
+    assert paper["alpha_error_rms_deg"] == paper["alpha_paper_error_rms_deg"] == rolling["alpha_paper_error_rms_deg"]
+    assert rolling["alpha_error_rms_deg"] == rolling["alpha_rolling_error_rms_deg"] != paper["alpha_error_rms_deg"]
+    status, out, _ = run_cli(capsys, "show", str(paper["trial_id"]))
+    assert "rotation (eq. 8)" in out and f"{paper['alpha_min_deg']:+.1f} deg" in out
+    from harness.db import open_db
+    from harness.report.collect import alpha_track
+    assert alpha_track(open_db(), paper["trial_id"]).reported == "paper"
+    assert alpha_track(open_db(), rolling["trial_id"]).reported == "rolling"
+
+
+def test_trials_lists_what_each_was_recognised_as_and_is_not_cut_when_piped(capsys):
+    status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--json")
+    assert status == 0, err
+    status, out, _ = run_cli(capsys, "trials", "--json")
+    assert json.loads(out)[0]["recognized"] == "cylinder"
+    status, out, _ = run_cli(capsys, "trials")
+    assert "recognised as" in out and "…" not in out and "alpha error (deg)" in out
+    assert max(len(line) for line in out.splitlines()) > 80
+
+
+def test_show_steps_is_a_table_of_the_main_columns_and_csv_has_units(capsys):
+    status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--json")
+    assert status == 0, err
+    status, out, _ = run_cli(capsys, "show", "1", "--steps")
+    assert status == 0 and "alpha (deg)" in out and "{" not in out
+    status, out, _ = run_cli(capsys, "show", "1", "--steps", "--csv")
+    header, first = out.splitlines()[:2]
+    assert "alpha_rad" in header.split(",") and "p1_x_m" in header.split(",")
+    assert len(first.split(",")) == len(header.split(","))
+
+
+def test_objects_have_a_header_and_params_as_k_equals_v(capsys):
+    status, out, _ = run_cli(capsys, "objects")
+    assert status == 0 and "parameters (mm)" in out and "r1=45 r2=20 c=40" in out and "{" not in out
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (("enroll", "--help"), ["cylinder: r=40", "polygon: n=6 r=40 fillet=6", "bean: r=38 dent=0.18"]),
+    (("bench", "--help"), ["tactile", "tactile_values_per_s", "trial", "match", "nightly"]),
+    (("trial", "--help"), ["[grasp]", "[manipulation]", "[sensor]", "[sim]", "[placement]", "[match]"]),
+])
+def test_help_lists_shape_parameters_bench_names_and_config_sections(capsys, argv, expected):
+    status, out, _ = run_cli(capsys, *argv)
+    flat = " ".join(out.split())
+    assert status == 0 and all(text in flat for text in expected), out

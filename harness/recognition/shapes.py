@@ -216,6 +216,14 @@ SHAPES: dict[str, ShapeKind] = {
 }
 
 
+#: The largest length a shape parameter may have (mm): the SDH2 spans a few hundred mm at most,
+#: and beyond this the outline's arithmetic overflows.
+MAX_SIZE_MM = 1000.0
+#: Parameters that are not lengths, with their ranges (the polygon's corners, the bean's dent as
+#: a fraction of its radius, the superellipse's exponent).
+PARAM_RANGES = {"n": (0.0, 64.0), "dent": (0.0, 0.9)}
+
+
 def build_shape(kind: str, params: dict[str, float] | None = None) -> tuple[Contour, dict[str, float]]:
     """The contour of a built-in family with ``params`` over its defaults; returns both."""
     if kind not in SHAPES:
@@ -229,4 +237,7 @@ def build_shape(kind: str, params: dict[str, float] | None = None) -> tuple[Cont
     for key, value in resolved.items():
         if not np.isfinite(value) or (value <= 0 and key not in ("dent",)):
             raise ObjectError(f"shape {kind}: parameter {key} must be a positive number, got {value}")
+        low, high = PARAM_RANGES.get(key, (0.0, MAX_SIZE_MM))
+        if not low <= value <= high:
+            raise ObjectError(f"shape {kind}: parameter {key} must be within {low:g}..{high:g}, got {value:g}")
     return make_contour(family.build(**resolved), kind), resolved

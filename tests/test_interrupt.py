@@ -1,0 +1,36 @@
+"""Ctrl-C wherever it lands (imports, set-up, the trial) exits 130 without a traceback, and never
+leaves a trial stored ``ok``: also when the process started with SIGINT ignored, as a job that a
+non-interactive shell starts with ``&`` does (the trial used to run to the end, exit 0)."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("ignored", [False, True], ids=["default", "started-ignored"])
+@pytest.mark.parametrize("delay_s", [0.3, 1.0])
+def test_ctrl_c_exits_130_without_a_traceback(tmp_path, delay_s, ignored):
+    db = tmp_path / "h.sqlite"
+    env = {**os.environ, "HARNESS_DB": str(db), "HARNESS_REPORTS": str(tmp_path / "reports")}
+    proc = subprocess.Popen([sys.executable, "-m", "harness.cli_entry", "trial", "--object", "cylinder", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=_ignore_sigint if ignored else None)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert "Traceback" not in err and "interrupted" in err
+    if db.exists():
+        conn = sqlite3.connect(db)
+        statuses = [r[0] for r in conn.execute("select status from trials")]
+        conn.close()
+        assert set(statuses) <= {"aborted"}
