@@ -26,7 +26,14 @@ def model_row(model: ObjectModel) -> dict:
             "source": model.source, "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
 
 
+def _usable_height(value) -> bool:
+    return isinstance(value, (int, float)) and bool(np.isfinite(value)) and value > 0
+
+
 def _model(row: dict) -> ObjectModel:
+    if not _usable_height(row["height_mm"]):
+        raise ObjectError(f"model {row['name']!r} has no usable height ({row['height_mm']!r}, stored by an older "
+                          f"harness); 'harness forget {row['name']}' and enrol it again")
     contour = make_contour(np.array(json.loads(row["contour"])), row["name"])
     return ObjectModel(row["name"], row["kind"], contour, row["height_mm"], json.loads(row["params"] or "{}"),
                        row["source"] or "")
@@ -35,6 +42,8 @@ def _model(row: dict) -> ObjectModel:
 def add_model(db: sqlite_utils.Database, model: ObjectModel) -> None:
     if not model.name or any(c.isspace() for c in model.name):
         raise ObjectError(f"model name {model.name!r} must be a non-empty word without spaces")
+    if not _usable_height(model.height_mm):
+        raise ObjectError(f"model {model.name!r}: height must be a positive number of mm, got {model.height_mm!r}")
     try:
         with db.conn:
             db["models"].insert(model_row(model))

@@ -104,6 +104,7 @@ class SimSpec:
         _positive(self, "timestep_s", "solver_iterations", "substeps_per_move", "object_mass_kg",
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
+        _at_most(self, solver_iterations=10_000, substeps_per_move=10_000, contour_points=4096, points_per_contact=1000)
         if self.contour_points < MIN_CONTOUR_POINTS:
             raise ConfigError.about("sim.contour_points", f"must be at least {MIN_CONTOUR_POINTS} (a prism needs a hull)")
 
@@ -127,6 +128,7 @@ class PlacementSpec:
 
     def validate(self) -> None:
         _non_negative(self, "orientation_jitter_deg", "height_jitter_mm", "settle_steps", "hold_force_n")
+        _at_most(self, settle_steps=100_000)
 
 
 @dataclass(frozen=True)
@@ -154,6 +156,7 @@ class GraspSpec:
 
     def validate(self) -> None:
         _positive(self, "delta_theta_deg", "force_desired_n", "max_close_steps")
+        _at_most(self, max_close_steps=100_000)
         if not -90.0 <= self.open_deg <= 0.0 or not -90.0 <= self.tip_angle_deg - self.open_deg <= 90.0:
             raise ConfigError("grasp.open_deg and grasp.tip_angle_deg must give a preshape within the joint limits")
 
@@ -192,6 +195,7 @@ class ManipulationSpec:
     def validate(self) -> None:
         _positive(self, "delta_alpha_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
         _non_negative(self, "joint_margin_deg", "edge_margin_m")
+        _at_most(self, cycles=10_000, max_steps=1_000_000)
         if self.force_min_n >= self.force_max_n:
             raise ConfigError.about("manipulation.force_min_n", "must be below manipulation.force_max_n")
         if self.estimator not in ESTIMATORS:
@@ -344,6 +348,13 @@ def _non_negative(spec: Any, *names: str) -> None:
     for name in names:
         if getattr(spec, name) < 0:
             raise ConfigError.about(f"{_section(spec)}.{name}", "must not be negative")
+
+
+def _at_most(spec: Any, **limits: int) -> None:
+    """Counts past which a trial would not end in a working day, or the simulator's C ints overflow."""
+    for name, limit in limits.items():
+        if getattr(spec, name) > limit:
+            raise ConfigError.about(f"{_section(spec)}.{name}", f"must be at most {limit:,}")
 
 
 def _section(spec: Any) -> str:

@@ -56,6 +56,9 @@ def stored_trial(capsys):
     (("enroll", "x", "--from-trial", "1180591620717411303424"), "--from-trial"),
     (("trial", "--object", "cylinder", "--set", "sim.contour_points=2"), "--set sim.contour_points must be at least"),
     (("trial", "--object", "cylinder", "--cycles", "0"), "--cycles must be positive"),
+    (("trial", "--object", "cylinder", "--set", "sim.solver_iterations=100000000000000000000"), "must be at most"),
+    (("enroll", "x", "--shape", "polygon", "--param", "n=1e300"), "must be within"),
+    (("enroll", "x", "--shape", "cylinder", "--param", "r=1e300"), "must be within"),
     (("trial", "--object", "cylinder", "--set", "manipulation.cycle=1"), "--set manipulation.cycle is not a setting"),
     (("emulate", "--sdh-tcp-port", "99999"), "--sdh-tcp-port"),
     (("emulate", "--transport", "can", "--can-interface", "bogus", "--serve-seconds", "0"), "CAN interface 'bogus'"),
@@ -174,3 +177,16 @@ def test_a_trial_that_does_not_end_ok_exits_3_and_prints_its_record(capsys, argv
     assert record["status"] in ("error", "dropped", "aborted") and record["trial_id"] >= 1
     stored = open_db()["trials"].get(record["trial_id"])
     assert stored["status"] == record["status"]
+
+
+def test_a_model_row_an_older_harness_stored_without_height_is_listed_and_refused(capsys, stored_trial):
+    conn = sqlite3.connect(stored_trial)
+    conn.execute("insert into models (name, kind, params, contour, height_mm, source, created) "
+                 "select 'tall', kind, params, contour, NULL, source, created from models where name = 'cylinder'")
+    conn.commit()
+    conn.close()
+    status, out, err = run_cli(capsys, "objects")
+    assert status == 0 and "tall" in out, err
+    before = _rows(stored_trial)
+    assert "no usable height" in _refused(capsys, "trial", "--object", "tall")
+    assert _rows(stored_trial) == before

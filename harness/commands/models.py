@@ -136,8 +136,13 @@ def objects_command(db_path, as_json) -> None:
 
 
 def _model_row(r: dict) -> tuple[str, ...]:
-    params = " ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}" for k, v in (r["params"] or {}).items())
-    return (r["name"], r["kind"], params, f"{r['width_mm']:g} x {r['depth_mm']:g}", f"{r['height_mm']:g}", r["source"])
+    params = " ".join(f"{k}={_g(v)}" for k, v in (r["params"] or {}).items())
+    return (r["name"], r["kind"], params, f"{_g(r['width_mm'])} x {_g(r['depth_mm'])}", _g(r["height_mm"]), r["source"])
+
+
+def _g(value) -> str:
+    """A number as ``%g``; anything else (a NULL an older harness stored) as it is."""
+    return f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
 
 
 @click.command()

@@ -23,6 +23,7 @@ from harness.commands.options import (
 )
 from harness.commands.views import trial_rows
 from harness.errors import HarnessError
+from harness.text import plural
 from harness.real.commands import connection_options, fault_option
 
 
@@ -144,7 +145,7 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
     report = {"object": model.name, "backend": backend, "seed": seed, **grasp_report(result)}
 
     def human(r):
-        rows = [("object", r["object"]), ("F_i", f"{r['force_n']:.2f} N after {r['steps']} steps")]
+        rows = [("object", r["object"]), ("F_i", f"{r['force_n']:.2f} N after {plural(r['steps'], 'step')}")]
         rows += [(p["name"], f"{p['contact_cells']} cells, {p['force_n']:.2f} N") for p in r["pads"] if p["contact_cells"]]
         for key in ("p1", "p2"):
             c = r["contacts"][key]

@@ -14,11 +14,11 @@ from harness.text import plural
 @click.command()
 @click.option("--objects", "objects", multiple=True, default=("all",), show_default=True, metavar="all|NAME",
               help="Objects to run: 'all' enrolled models, or names (repeatable, or comma-separated).")
-@click.option("--seeds", type=click.IntRange(min=1), default=5, show_default=True, metavar="N",
-              help="Seeds 1..N of every object.")
+@click.option("--seeds", type=click.IntRange(1, 100_000), default=5, show_default=True, metavar="N",
+              help="Seeds 1..N of every object (at most 100,000).")
 @click.option("--noise", default="default", show_default=True, metavar="LEVELS",
               help="Comma-separated sensor-noise levels: none, default, high.")
-@click.option("--workers", type=click.IntRange(min=1), default=None, metavar="N",
+@click.option("--workers", type=click.IntRange(1, 1024), default=None, metavar="N",
               help="Trials run at once [default: the number of CPUs].")
 @click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True,
               help="local: a process pool here; ray: Ray tasks (pip install -e \".[ray]\").")
