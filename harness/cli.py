@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         return exit_codes.REFUSED
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
+    except click.exceptions.NoArgsIsHelpError as exc:  # `harness` or `harness hand` alone: the help
+        click.echo(exc.ctx.get_help())
+        return exit_codes.OK
     except click.UsageError as exc:
         command = exc.ctx.command_path if exc.ctx is not None else "harness"
         click.echo(f"harness: error: {exc.format_message()} (see '{command} --help')", err=True)

@@ -133,3 +133,9 @@ def test_help_lists_shape_parameters_bench_names_and_config_sections(capsys, arg
     status, out, _ = run_cli(capsys, *argv)
     flat = " ".join(out.split())
     assert status == 0 and all(text in flat for text in expected), out
+
+
+@pytest.mark.parametrize("argv", [(), ("hand",)])
+def test_a_group_without_a_command_prints_its_help(capsys, argv):
+    status, out, err = run_cli(capsys, *argv)
+    assert status == 0 and err == "" and "Commands:" in out
