@@ -55,7 +55,8 @@ def _trial_row(r: dict) -> tuple[str, ...]:
 @db_option
 @json_option
 def show(trial_id, with_steps, as_csv, db_path, as_json) -> None:
-    """Print one stored trial (and with --steps its steps).
+    """Print one stored trial (and with --steps its steps; --json: one object, "moves" the count
+    of moves, "steps" the list of steps with --steps, "recognized" null for unknown).
 
     \b
     Example:
@@ -69,8 +70,9 @@ def show(trial_id, with_steps, as_csv, db_path, as_json) -> None:
         raise click.UsageError("--csv goes with --steps, and not with --json")
     db = open_db(db_path)
     trial = load_trial(db, trial_id, with_steps=False)
-    moves = trial["steps"]
-    data = {k: v for k, v in trial.items() if k != "object_contour"}
+    moves = trial["steps"]  # the stored count; "steps" in the JSON is the steps themselves (--steps)
+    data = {k: v for k, v in trial.items() if k not in ("object_contour", "steps")}
+    data["moves"] = moves
     data["estimator"] = trial["spec"].get("manipulation", {}).get("estimator", "rolling")
     data.update(latest_result(db, trial_id))
     if with_steps:
