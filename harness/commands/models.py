@@ -8,6 +8,7 @@ import click
 from harness.cli_util import columns, db_option, emit, json_option, table
 from harness.commands.options import TRIAL_ID, positive_mm
 from harness.errors import HarnessError
+from harness.text import plural
 
 
 def _families() -> str:
@@ -79,7 +80,7 @@ def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, met
     add_model(db, model)
     row = {"name": model.name, "kind": model.kind, "params": model.params, "points": len(model.contour.points),
            "height_mm": model.height_mm, "source": model.source}
-    emit(row, as_json, lambda r: click.echo(f"enrolled {r['name']} ({r['kind']}, {r['points']} points, "
+    emit(row, as_json, lambda r: click.echo(f"enrolled {r['name']} ({r['kind']}, {plural(r['points'], 'point')}, "
                                              f"{r['height_mm']:g} mm high) from {r['source']}"))
 
 

@@ -146,7 +146,8 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
 
     def human(r):
         rows = [("object", r["object"]), ("F_i", f"{r['force_n']:.2f} N after {plural(r['steps'], 'step')}")]
-        rows += [(p["name"], f"{p['contact_cells']} cells, {p['force_n']:.2f} N") for p in r["pads"] if p["contact_cells"]]
+        rows += [(p["name"], f"{plural(p['contact_cells'], 'cell')}, {p['force_n']:.2f} N")
+                 for p in r["pads"] if p["contact_cells"]]
         for key in ("p1", "p2"):
             c = r["contacts"][key]
             rows.append((key.upper(), "no contact" if c is None else f"{c['point_mm']} mm on {c['pad']}"))

@@ -18,6 +18,7 @@ import click
 
 from harness.cli_util import emit, json_option, table
 from harness.errors import HandError
+from harness.text import plural
 
 #: A TCP port number (0: let the system pick a free one).
 PORT = click.IntRange(0, 65535)
@@ -141,7 +142,7 @@ def read(connection: dict, as_json: bool) -> None:
     def rows(d):
         yield "angles (deg)", _floats(d["angles_deg"])
         for p in (d["tactile"] or {}).get("pads", []):
-            yield p["name"], f"{p['contact_cells']} cells, max {p['max_value']}, {p['force_n']:.2f} N"
+            yield p["name"], f"{plural(p['contact_cells'], 'cell')}, max {p['max_value']}, {p['force_n']:.2f} N"
 
     _print(data, as_json, rows)
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from harness.cli_util import db_option, emit, json_option, table
+from harness.text import plural
 
 
 @click.command()
@@ -43,7 +44,7 @@ def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
         data = collect(db, title, since, list(objects), run, notes=(_command_note(since, objects, run),))
         if not data.trials:
             raise HarnessError("no stored trials match; run `harness trial` or widen --since/--object/--run")
-        say(f"drawing the figures of {len({t.id for t in data.trials})} trials into {folder}")
+        say(f"drawing the figures of {plural(len({t.id for t in data.trials}), 'trial')} into {folder}")
         try:
             paths = write_report(data, folder)
         except OSError as exc:
