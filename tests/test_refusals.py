@@ -10,7 +10,7 @@ import pytest
 
 from conftest import run_cli
 from harness.db import open_db, resolve_path
-from harness.errors import ObjectError, ProtocolError
+from harness.errors import DatabaseError, ObjectError, ProtocolError
 from harness.real.ascii import parse_number, parse_reply
 from harness.recognition.shapes import make_contour
 
@@ -129,13 +129,22 @@ def test_migrations_apply_in_one_transaction(tmp_path):
     open_db(path).conn.close()
     conn = sqlite3.connect(path)
     conn.execute("delete from _sqlite_migrations where name in ('m002_step_pose', 'm003_models_and_results')")
-    conn.execute("alter table steps drop column est_x")  # m002 must add it again...
+    for column in ("est_x", "est_z", "pad1", "pad2"):  # m002 can add them again...
+        conn.execute(f"alter table steps drop column {column}")
     conn.commit()  # ... but m003 fails: its tables exist
-    before = _rows(path)
+    before = _rows(path), _schema(path)
     conn.close()
-    with pytest.raises(Exception):
+    with pytest.raises(DatabaseError, match="not a usable harness database"):
         open_db(path)
-    assert _rows(path) == before
+    assert (_rows(path), _schema(path)) == before
+
+
+def _schema(path) -> list:
+    conn = sqlite3.connect(path)
+    try:
+        return conn.execute("select type, name, sql from sqlite_master order by name").fetchall()
+    finally:
+        conn.close()
 
 
 def test_a_dropped_steps_table_is_refused_not_recreated(capsys, tmp_path):
