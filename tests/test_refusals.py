@@ -91,7 +91,8 @@ def test_a_contour_with_too_many_points_is_refused(capsys, tmp_path):
 
 @pytest.mark.parametrize("points", [
     [(0, 0), (10, 0), (10, 10), (0, 10), (0, 0)],  # a square, first point repeated
-    [(0, 0), (1, 0), (1, 30), (0, 0)],  # its closing edge is its longest
+    # the same square with midpoints on three sides: its closing edge is its longest
+    [(0, 0), (5, 0), (10, 0), (10, 5), (10, 10), (5, 10), (0, 10), (0, 0)],
 ])
 def test_a_contour_that_repeats_its_first_point_is_closed(points):
     assert make_contour(np.array(points, dtype=float)).area > 0
