@@ -232,7 +232,8 @@ def off(connection: dict, as_json: bool) -> None:
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=1, show_default=True,
               help="Seed of the simulated hand's random streams.")
 @click.option("--object", "object_name", default=None, metavar="NAME",
-              help="The emulated experimenter holds this object once the fingers face each other.")
+              help="The emulated experimenter holds this object once the fingers face each other, and lets "
+                   "go once both fingers grip it with F^d.")
 @fault_option
 @click.option("--serve-seconds", type=float, default=None, help="Stop after this long [default: until Ctrl-C].")
 @json_option
