@@ -47,6 +47,20 @@ def run_cli(capsys, *argv):
     return status, out.out, out.err
 
 
+def run_cli_captured(*argv):
+    """The CLI in-process where ``capsys`` cannot reach (a module-scoped fixture): returns
+    (exit status, stdout, stderr)."""
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from harness.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        status = main(list(argv))
+    return status, out.getvalue(), err.getvalue()
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

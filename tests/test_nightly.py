@@ -1,16 +1,13 @@
 """The nightly: jobs run in worker processes and stored by the parent, the report agrees with the
 stored trials, the verdict against a baseline, a crashing worker, and the Ray executor."""
 
-import io
 import json
 import os
-from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
 import pytest
-from conftest import run_cli
+from conftest import run_cli, run_cli_captured
 
-from harness.cli import main
 from harness.db import open_db
 from harness.nightly.jobs import plan, run_job
 from harness.nightly.run import previous_summary, run_nightly
@@ -49,12 +46,7 @@ def first_run(tmp_path_factory):
     return root, db, json.loads(out)
 
 
-def _cli(*argv):
-    """The CLI in-process where ``capsys`` cannot reach (a module fixture)."""
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        status = main(list(argv))
-    return status, out.getvalue(), err.getvalue()
+_cli = run_cli_captured
 
 
 def test_the_nightly_report_agrees_with_harness_trials(first_run, capsys):

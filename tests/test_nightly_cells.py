@@ -2,21 +2,12 @@
 A different noise plan from the baseline's is named and passes; a baseline better at one noise
 level only fails naming that object and level; nightly.json records the cells compared."""
 
-import io
 import json
-from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
 import pytest
 
-from harness.cli import main
-
-
-def _cli(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        status = main(list(argv))
-    return status, out.getvalue(), err.getvalue()
+from conftest import run_cli_captured as _cli
 
 
 @pytest.fixture(scope="module")
