@@ -202,6 +202,10 @@ class ManipulationSpec:
             raise ConfigError.about("manipulation.estimator", f"must be one of {', '.join(ESTIMATORS)}")
 
 
+#: The resampling step of contours for matching (mm): finer runs out of memory, coarser loses the shape.
+MIN_SPACING_MM, MAX_SPACING_MM = 0.01, 20.0
+
+
 @dataclass(frozen=True)
 class MatchSpec:
     """Recognition tolerances (``harness.recognition.match``); stored with every result."""
@@ -226,6 +230,8 @@ class MatchSpec:
                   "flat_spread_mm", "fit_sigma_mm", "placements_per_model", "shortlist_models", "shortlist_margin_mm")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError.about("match.r2_min", "must be within 0..1")
+        if not MIN_SPACING_MM <= self.spacing_mm <= MAX_SPACING_MM:  # finer: billions of resampled points
+            raise ConfigError.about("match.spacing_mm", f"must be within {MIN_SPACING_MM:g}..{MAX_SPACING_MM:g} mm")
         if self.method not in ("paper", "pose"):
             raise ConfigError.about("match.method", "must be 'paper' or 'pose'")
 

@@ -57,6 +57,7 @@ def stored_trial(capsys):
     (("trial", "--object", "cylinder", "--set", "sim.contour_points=2"), "--set sim.contour_points must be at least"),
     (("trial", "--object", "cylinder", "--cycles", "0"), "--cycles must be positive"),
     (("trial", "--object", "cylinder", "--set", "sim.solver_iterations=100000000000000000000"), "must be at most"),
+    (("trial", "--object", "cylinder", "--set", "match.spacing_mm=1e-300"), "--set match.spacing_mm must be within"),
     (("enroll", "x", "--shape", "polygon", "--param", "n=1e300"), "must be within"),
     (("enroll", "x", "--shape", "cylinder", "--param", "r=1e300"), "must be within"),
     (("trial", "--object", "cylinder", "--set", "manipulation.cycle=1"), "--set manipulation.cycle is not a setting"),
