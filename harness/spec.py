@@ -232,6 +232,8 @@ class MatchSpec:
             raise ConfigError.about("match.r2_min", "must be within 0..1")
         if not MIN_SPACING_MM <= self.spacing_mm <= MAX_SPACING_MM:  # finer: billions of resampled points
             raise ConfigError.about("match.spacing_mm", f"must be within {MIN_SPACING_MM:g}..{MAX_SPACING_MM:g} mm")
+        if self.fit_sigma_mm < MIN_SPACING_MM:  # a score of exp(-(fit / 1e-300)^2) overflows
+            raise ConfigError.about("match.fit_sigma_mm", f"must be at least {MIN_SPACING_MM:g} mm")
         if self.method not in ("paper", "pose"):
             raise ConfigError.about("match.method", "must be 'paper' or 'pose'")
 
