@@ -15,8 +15,17 @@ from harness.errors import ConfigError
 
 #: SQLite stores integers in 64 bits: seeds and ids beyond are refused before anything runs.
 INT64_MAX = 2**63 - 1
-SEED = click.IntRange(0, INT64_MAX)
-TRIAL_ID = click.IntRange(0, INT64_MAX)
+
+
+class _Int64(click.IntRange):
+    """0 .. 2^63-1, said so in the help (click would print all nineteen digits)."""
+
+    def _describe_range(self) -> str:
+        return "0 .. 2^63-1"
+
+
+SEED = _Int64(0, INT64_MAX)
+TRIAL_ID = _Int64(0, INT64_MAX)
 
 
 def backend_option(f):
@@ -26,7 +35,7 @@ def backend_option(f):
 
 def seed_option(f):
     return click.option("--seed", type=SEED, default=1, show_default=True,
-                        help="Seed of the trial's random streams (0 .. 2^63-1).")(f)
+                        metavar="N", help="Seed of the trial's random streams.")(f)
 
 
 def gui_option(f):
@@ -76,8 +85,9 @@ def spec_options(f):
         click.option("--force", type=float, default=None, metavar="N", help="Desired grasp force F^d (N)."),
         click.option("--mu", type=float, default=None, help="Friction coefficient of the friction check."),
         click.option("--estimator", type=click.Choice(["rolling", "paper"]), default=None,
-                     help="Which alpha the trial reports in its table, JSON and picture: the rolling "
-                          "estimator or eq. 8 (both are recorded) [default: rolling]."),
+                     help="Which alpha the trial reports (its table, JSON, stored range and error, and the "
+                          "orientation track): the rolling estimator or eq. 8; both are recorded "
+                          "[default: rolling]."),
         click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
                      help="Any spec value, e.g. --set manipulation.force_max_n=5 (repeatable)."),
     ]
