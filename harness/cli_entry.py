@@ -1,6 +1,7 @@
 """The console script and ``python -m harness.cli_entry ...``: Ctrl-C is taken before the CLI's
 modules are imported, so a press during start-up exits 130 without a traceback."""
 
+import os
 import sys
 
 from harness import exit_codes, interrupt
@@ -13,8 +14,20 @@ def run() -> None:
         from harness.cli import main
     except KeyboardInterrupt:
         print("harness: interrupted", file=sys.stderr)
-        sys.exit(exit_codes.INTERRUPTED)
-    sys.exit(main(sys.argv[1:]))
+        _exit_interrupted()
+    status = main(sys.argv[1:])
+    if status == exit_codes.INTERRUPTED:
+        _exit_interrupted()
+    sys.exit(status)
+
+
+def _exit_interrupted() -> None:
+    """Exit 130 now. A ``KeyboardInterrupt`` that passed through a C extension's embedded Python
+    (``PyRun_String``) on its way to us makes the interpreter end by re-raising SIGINT at exit,
+    whatever status we give; everything is stored and flushed here, so skip that finalisation."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(exit_codes.INTERRUPTED)
 
 
 if __name__ == "__main__":

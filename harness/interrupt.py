@@ -5,6 +5,9 @@ non-interactive shell), and a library's bare ``except:`` can swallow the ``Keybo
 raised while it imports. Either way a trial used to run to the end and exit 0. The handler here
 raises ``KeyboardInterrupt`` *and* remembers the press, so a command can ``check()`` again at the
 points where it must stop (before a trial, at every step) and exit 130.
+
+What comes before ``install()`` is the interpreter's own start-up (site packages, importing the
+entry module: 0.03-0.1 s on a busy machine); a press there is Python's to handle.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ def _ignore_sigint():
 
 
 @pytest.mark.parametrize("ignored", [False, True], ids=["default", "started-ignored"])
-@pytest.mark.parametrize("delay_s", [0.3, 1.0])
+@pytest.mark.parametrize("delay_s", [0.3, 0.6, 1.0])
 def test_ctrl_c_exits_130_without_a_traceback(tmp_path, delay_s, ignored):
     db = tmp_path / "h.sqlite"
     env = {**os.environ, "HARNESS_DB": str(db), "HARNESS_REPORTS": str(tmp_path / "reports")}
