@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from typing import Any, Callable
 
-import numpy as np
 import sqlite_utils
 
 from harness.errors import ConfigError, ObjectError

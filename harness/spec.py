@@ -71,12 +71,16 @@ class SensorSpec:
                   "stiffness_n_per_m", "frame_rate_hz")
         _non_negative(self, "noise_counts", "threshold_counts")
         if not 0.0 <= self.dead_cell_fraction < 1.0:
-            raise ConfigError("sensor.dead_cell_fraction must be in [0, 1)")
+            raise ConfigError.about("sensor.dead_cell_fraction", "must be in [0, 1)")
         if not 0 < self.max_value <= 4095:
-            raise ConfigError("sensor.max_value must be in 1..4095 (12-bit cells)")
+            raise ConfigError.about("sensor.max_value", "must be in 1..4095 (12-bit cells)")
         bias = np.array(self.distal_u_bias, dtype=float).reshape(-1, 2)
         if len(bias) and (np.any(np.diff(bias[:, 0]) <= 0) or not np.all(np.isfinite(bias))):
-            raise ConfigError("sensor.distal_u_bias needs increasing positions and finite biases")
+            raise ConfigError.about("sensor.distal_u_bias", "needs increasing positions and finite biases")
+
+
+#: The fewest hull points of a simulated prism: fewer is not a solid the simulator can build.
+MIN_CONTOUR_POINTS = 8
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,9 @@ class SimSpec:
         _positive(self, "timestep_s", "solver_iterations", "object_mass_kg",
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
+        _at_most(self, solver_iterations=10_000, settle_substeps=10_000, contour_points=4096, points_per_contact=1000)
+        if self.contour_points < MIN_CONTOUR_POINTS:
+            raise ConfigError.about("sim.contour_points", f"must be at least {MIN_CONTOUR_POINTS} (a prism needs a hull)")
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,7 @@ class PlacementSpec:
 
     def validate(self) -> None:
         _non_negative(self, "orientation_jitter_deg", "height_jitter_mm", "settle_steps", "hold_force_n")
+        _at_most(self, settle_steps=100_000)
 
 
 @dataclass(frozen=True)
@@ -157,6 +165,7 @@ class GraspSpec:
 
     def validate(self) -> None:
         _positive(self, "delta_theta_deg", "force_desired_n", "max_close_steps")
+        _at_most(self, max_close_steps=100_000)
         if not -90.0 <= self.open_deg <= 0.0 or not -90.0 <= self.tip_angle_deg - self.open_deg <= 90.0:
             raise ConfigError("grasp.open_deg and grasp.tip_angle_deg must give a preshape within the joint limits")
 
@@ -195,10 +204,15 @@ class ManipulationSpec:
     def validate(self) -> None:
         _positive(self, "delta_alpha_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
         _non_negative(self, "joint_margin_deg", "edge_margin_m")
+        _at_most(self, cycles=10_000, max_steps=1_000_000)
         if self.force_min_n >= self.force_max_n:
-            raise ConfigError("manipulation.force_min_n must be below force_max_n")
+            raise ConfigError.about("manipulation.force_min_n", "must be below manipulation.force_max_n")
         if self.estimator not in ESTIMATORS:
-            raise ConfigError(f"manipulation.estimator must be one of {', '.join(ESTIMATORS)}")
+            raise ConfigError.about("manipulation.estimator", f"must be one of {', '.join(ESTIMATORS)}")
+
+
+#: The resampling step of contours for matching (mm): finer runs out of memory, coarser loses the shape.
+MIN_SPACING_MM, MAX_SPACING_MM = 0.01, 20.0
 
 
 MATCHERS = ("probabilistic", "paper")
@@ -266,13 +280,17 @@ class MatchSpec:
                   "filter_widen_max")
         _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight", "grasp_correlation")
         if not 0.0 <= self.r2_min <= 1.0:
-            raise ConfigError("match.r2_min must be within 0..1")
+            raise ConfigError.about("match.r2_min", "must be within 0..1")
+        if not MIN_SPACING_MM <= self.spacing_mm <= MAX_SPACING_MM:  # finer: billions of resampled points
+            raise ConfigError.about("match.spacing_mm", f"must be within {MIN_SPACING_MM:g}..{MAX_SPACING_MM:g} mm")
+        if self.fit_sigma_mm < MIN_SPACING_MM:  # a score of exp(-(fit / 1e-300)^2) overflows
+            raise ConfigError.about("match.fit_sigma_mm", f"must be at least {MIN_SPACING_MM:g} mm")
         from harness.recognition.reconstruct import METHODS  # the one list of reconstruction methods
 
         if self.method not in METHODS:
-            raise ConfigError(f"match.method must be one of {', '.join(METHODS)}")
+            raise ConfigError.about("match.method", f"must be one of {', '.join(METHODS)}")
         if self.matcher not in MATCHERS:
-            raise ConfigError(f"match.matcher must be one of {', '.join(MATCHERS)}")
+            raise ConfigError.about("match.matcher", f"must be one of {', '.join(MATCHERS)}")
         if not 0.0 < self.confidence <= 1.0 or not 0.0 < self.prior_unknown < 1.0:
             raise ConfigError("match.confidence must be in (0, 1] and match.prior_unknown in (0, 1)")
         if self.sigma_floor_mm <= 0 and self.spread_weight <= 0:
@@ -295,7 +313,7 @@ class TrialSpec:
             part.validate()
         m = self.manipulation
         if not m.force_min_n < self.grasp.force_desired_n < m.force_max_n:
-            raise ConfigError("grasp.force_desired_n must lie between manipulation.force_min_n and force_max_n")
+            raise ConfigError.about("grasp.force_desired_n", "must lie between manipulation.force_min_n and force_max_n")
         return self
 
     def to_dict(self) -> dict[str, Any]:
@@ -331,14 +349,15 @@ def build(cls: type[S], values: Mapping[str, Any], where: str = "") -> S:
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(values) - set(known))
     if unknown:
-        raise ConfigError(f"unknown setting {where}{unknown[0]!r}; known: {', '.join(sorted(known))}")
+        raise ConfigError.about(f"{where}{unknown[0]}", f"is not a setting; known{' in ' + where.rstrip('.') if where else ' sections'}: "
+                                f"{', '.join(sorted(known))}")
     kwargs = {}
     default = cls()
     for name, value in values.items():
         current = getattr(default, name)
         if dataclasses.is_dataclass(current):
             if not isinstance(value, Mapping):
-                raise ConfigError(f"setting {where}{name} must be a table")
+                raise ConfigError.about(f"{where}{name}", "must be a table (a section)")
             kwargs[name] = build(type(current), value, f"{where}{name}.")
         else:
             kwargs[name] = _coerce(value, current, f"{where}{name}")
@@ -369,19 +388,19 @@ def load_trial_spec(path: str | Path | None = None, overrides: Mapping[str, Any]
 def _coerce(value: Any, current: Any, name: str) -> Any:
     if isinstance(current, bool):
         if not isinstance(value, bool):
-            raise ConfigError(f"setting {name} must be true or false")
+            raise ConfigError.about(name, "must be true or false")
         return value
     if isinstance(current, int):
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"setting {name} must be a whole number")
+            raise ConfigError.about(name, "must be a whole number")
         return value
     if isinstance(current, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ConfigError(f"setting {name} must be a finite number")
+            raise ConfigError.about(name, "must be a finite number")
         return float(value)
     if isinstance(current, str):
         if not isinstance(value, str):
-            raise ConfigError(f"setting {name} must be a string")
+            raise ConfigError.about(name, "must be a string")
         return value
     return value
 
@@ -389,10 +408,25 @@ def _coerce(value: Any, current: Any, name: str) -> Any:
 def _positive(spec: Any, *names: str) -> None:
     for name in names:
         if not getattr(spec, name) > 0:
-            raise ConfigError(f"{type(spec).__name__}.{name} must be positive")
+            raise ConfigError.about(f"{_section(spec)}.{name}", "must be positive")
 
 
 def _non_negative(spec: Any, *names: str) -> None:
     for name in names:
         if getattr(spec, name) < 0:
-            raise ConfigError(f"{type(spec).__name__}.{name} must not be negative")
+            raise ConfigError.about(f"{_section(spec)}.{name}", "must not be negative")
+
+
+def _at_most(spec: Any, **limits: int) -> None:
+    """Counts past which a trial would not end in a working day, or the simulator's C ints overflow."""
+    for name, limit in limits.items():
+        if getattr(spec, name) > limit:
+            raise ConfigError.about(f"{_section(spec)}.{name}", f"must be at most {limit:,}")
+
+
+def _section(spec: Any) -> str:
+    """The config section of a spec part (``ManipulationSpec`` -> ``manipulation``), as users write it."""
+    for part in fields(TrialSpec):
+        if isinstance(spec, type(getattr(TrialSpec(), part.name))):
+            return part.name
+    return type(spec).__name__

@@ -1,10 +1,13 @@
-"""The README's promises that can be run: its Python API example runs as written and does what
-it says; the files it points to exist at the root."""
+"""The README's promises that can be run: its Python API example runs as written, the files it
+points to exist at the root, and its command table and exit statuses say what the CLI does."""
 
 import re
 from pathlib import Path
 
 import yaml
+
+from harness import exit_codes
+from harness.cli import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -36,3 +39,17 @@ def test_licence_and_citation_are_at_the_root_and_cite_the_paper():
     assert paper["title"] == "Object Shape Reconstruction Based On The Object Manipulation"
     assert paper["authors"]
     assert "../shared" not in README  # the README points at nothing outside the repository
+
+
+
+def test_every_command_in_the_readme_table_exists():
+    table = README.split("## Commands", 1)[1].split("\n\n`--backend", 1)[0]
+    named = set(re.findall(r"`harness ([a-z]+)", table))
+    assert named and named <= set(cli.commands), named - set(cli.commands)
+
+
+def test_the_readme_lists_every_exit_status():
+    table = README.split("| exit status | meaning |", 1)[1].split("\n\n", 1)[0]
+    listed = {int(n) for n in re.findall(r"^\| (\d+) \|", table, flags=re.M)}
+    codes = {v for k, v in vars(exit_codes).items() if k.isupper()}
+    assert listed == codes

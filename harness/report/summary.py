@@ -12,6 +12,8 @@
 * ``recognition``: accuracy on enrolled objects, unknown precision and recall, accuracy by the
   number of grasps fused, and the calibration of the probabilistic matcher's confidence
   (reliability bins, expected calibration error, gap).
+* ``cells``: object -> noise level -> seed -> that trial's outcome, for the nightly's
+  like-with-like comparison (``harness.report.cells``).
 
 Only ok trials count towards accuracy and error: a dropped or aborted trial covered a different
 stretch of boundary (or none), so its numbers say little about recognition. The not-ok ones are
@@ -30,6 +32,8 @@ from statistics import median
 
 from harness.errors import ConfigError
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
+from harness.text import plural
+from harness.report.cells import cells
 from harness.report.data import DEFAULT_METHOD, METHODS, STATUSES, UNKNOWN, ReportData, TrialRow
 
 SCHEMA = 1
@@ -66,7 +70,8 @@ def summarise(data: ReportData, method: str | None = None) -> dict:
     return {"schema": SCHEMA, "title": data.title, "created": data.created, "method": method,
             "objects": objects, "totals": totals,
             "confusion": {"true": true, "recognised": recognised, "counts": counts},
-            "recognition": recognition_summary(primary)}
+            "recognition": recognition_summary(primary),
+            "cells": cells(primary)}
 
 
 def recognition_summary(rows: list[TrialRow]) -> dict:
@@ -187,7 +192,7 @@ def compare(current: dict, baseline: dict, thresholds: RegressionThresholds | No
     for name, base in baseline["objects"].items():
         cur = current["objects"].get(name)
         if cur is None or not cur.get("n"):
-            found.append(f"{name}: missing from this run (the baseline had {base.get('n', 0)} trials)")
+            found.append(f"{name}: missing from this run (the baseline had {plural(base.get('n', 0), 'trial')})")
             continue
         found.extend(f"{name}: {text}" for text in _object_regressions(cur, base, limits))
     return found
