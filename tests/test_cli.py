@@ -146,3 +146,9 @@ def test_the_method_choices_are_the_reconstruction_methods():
     from harness.recognition.reconstruct import METHODS
 
     assert sorted(METHOD_CHOICES) == sorted(METHODS)
+
+
+def test_stay_open_needs_the_gui_of_the_sim(capsys, tmp_path):
+    status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--stay-open", "--db", str(tmp_path / "h.sqlite"))
+    assert status == 2 and "--stay-open goes with --gui" in err
+    assert not (tmp_path / "h.sqlite").exists()  # refused before the database was opened

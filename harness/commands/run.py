@@ -36,6 +36,7 @@ from harness.real.commands import connection_options, fault_option
 @connection_options
 @fault_option
 @gui_option
+@click.option("--stay-open", is_flag=True, help="With --gui: keep the window open at the end until it is closed.")
 @click.option("--video", "video_path", type=click.Path(dir_okay=False), default=None, metavar="FILE",
               help="Record the trial to FILE.mp4 or FILE.gif (headless; the trial is the same without it).")
 @click.option("--grasps", type=click.IntRange(1, 20), default=1, show_default=True,
@@ -44,7 +45,7 @@ from harness.real.commands import connection_options, fault_option
               help="Recognition: the posterior with an unknown hypothesis (default) or the paper's R^2 test.")
 @json_option
 def trial(object_name, object_file, backend, seed, config_path, settings, cycles, delta_theta, delta_alpha, rho,
-          force, mu, estimator, db_path, connection, faults, gui, video_path, grasps, matcher, as_json) -> None:
+          force, mu, estimator, db_path, connection, faults, gui, stay_open, video_path, grasps, matcher, as_json) -> None:
     """Run a trial: grasp the object, roll it ccw then cw until a limit, repeat, store it.
 
     Algorithm 1 of the paper with Table III's parameters; the record (every step's angles,
@@ -65,10 +66,10 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     from harness.runner import TrialInterrupted
     from harness.watch import recording
 
+    options = _hand_options(backend, connection, faults, gui, stay_open)  # flags first: nothing opened yet
     model = model_for(db_path, object_name, object_file)
     spec = spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
                      rho=rho, force=force, mu=mu, estimator=estimator, matcher=matcher)
-    options = _hand_options(backend, connection, faults, gui)
     db = open_db(db_path)
     status = exit_codes.OK
     interrupt.check()
@@ -94,7 +95,7 @@ def _present_again(k: int) -> None:
     click.echo(f"grasp {k + 1}: turn the object and present it again", err=True)
 
 
-def _hand_options(backend: str, connection: dict, faults: tuple[str, ...], gui: bool) -> dict:
+def _hand_options(backend: str, connection: dict, faults: tuple[str, ...], gui: bool, stay_open: bool = False) -> dict:
     """What ``open_hand`` gets: the connection flags (real), the faults (emulated only), the GUI (sim)."""
     options = dict(connection)
     if faults:
@@ -105,6 +106,10 @@ def _hand_options(backend: str, connection: dict, faults: tuple[str, ...], gui: 
         FaultPlan(faults)  # refused before anything starts
         options["emulate_faults"] = tuple(faults)
     options["gui"] = gui
+    if stay_open:
+        if backend != "sim" or not gui:
+            raise click.UsageError("--stay-open goes with --gui on the sim backend")
+        options["stay_open"] = True
     return options
 
 

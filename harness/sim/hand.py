@@ -34,7 +34,7 @@ MAX_SETTLE_SUBSTEPS = 240
 class SimHand(Hand):
     backend = "sim"
 
-    def __init__(self, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False):
+    def __init__(self, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False, stay_open: bool = False):
         spec = (spec or TrialSpec()).validate()
         super().__init__(spec.sensor)
         self.spec = spec
@@ -42,6 +42,7 @@ class SimHand(Hand):
         sensor_seq, placement_seq = np.random.SeedSequence(self.seed).spawn(2)
         self.placement_rng = np.random.default_rng(placement_seq)
         self.world = World(spec.sim, spec.sensor, gui)
+        self.stay_open = bool(gui and stay_open)
         self.tactile = RayTactile(self.world, spec.sensor, np.random.default_rng(sensor_seq))
         self.object: SimObject | None = None
         self.placement: Placement | None = None
@@ -52,10 +53,11 @@ class SimHand(Hand):
         self._setpoint = HOME_DEG.copy()
 
     @classmethod
-    def open(cls, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False, **options) -> "SimHand":
+    def open(cls, spec: TrialSpec | None = None, seed: int = 0, gui: bool = False, stay_open: bool = False,
+             **options) -> "SimHand":
         if options:
             raise HandError(f"the sim backend takes no option {sorted(options)[0]!r}")
-        return cls(spec, seed, gui)
+        return cls(spec, seed, gui, stay_open)
 
     # -- the experimenter's part ----------------------------------------------------------------
     def present_object(self, model: ObjectModel) -> Placement:
@@ -149,6 +151,10 @@ class SimHand(Hand):
             self.world.command(self._setpoint)
 
     def _close(self) -> None:
+        if self.stay_open:  # --gui --stay-open: the last pose stays on screen until the window closes
+            from harness.sim.camera import keep_open
+
+            keep_open(self.world.client)
         self.world.close()
 
     def _step(self, n: int) -> None:
