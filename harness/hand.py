@@ -238,40 +238,60 @@ class Hand(ABC):
         return None if self._last_target is None else self._last_target.copy()
 
     def prepare_two_finger_grasp(self, grasp: GraspSpec) -> np.ndarray:
-        """Turn axis 0 so fingers 0 and 2 face each other, open them to the preshape and fold the
-        thumb out of the way. The preshape does not depend on the object."""
+        """Turn axis 0 so fingers 0 and 2 face each other, open them as wide as the hand goes
+        (``GraspSpec.open_deg``) and fold the thumb out of the way. The preshape does not depend
+        on the object: the hand does not know it, so it opens for the largest it can hold."""
         proximal, distal = grasp.preshape_deg()
         q = np.array([TWO_FINGER_KNUCKLE_DEG, proximal, distal, *THUMB_PARKED_DEG, proximal, distal])
         return self.move(q)
 
     def close_until(self, grasp: GraspSpec) -> GraspResult:
-        """Algorithm 1, lines 1-5: close fingers 0 and 2 by delta-theta until F_i >= F^d.
+        """Algorithm 1, lines 1-5: close fingers 0 and 2 until F_i >= F^d.
 
-        Each step adds delta-theta to a finger's proximal joint and ``distal_ratio`` * delta-theta
-        to its distal joint. Our reading of line 3: a finger whose own pad force has reached F^d
-        stops closing while the other catches up, so the finger that touches first does not press
-        the object into the experimenter's hand; the grasp is done when F_i = (F1 + F2)/2 >= F^d.
+        A person closes fast until the fingers touch, then carefully: a finger whose pad reads
+        nothing closes by ``fast_delta_theta_deg`` a step (the hand opened as wide as it can, so
+        the way to the object is long), one that touches by the paper's delta-theta. Each step
+        adds the step to a finger's proximal joint and ``distal_ratio`` times it to its distal
+        joint. Our reading of line 3: a finger whose own pad force has reached F^d stops closing
+        while the other catches up, so the finger that touches first does not press the object
+        into the experimenter's hand; the grasp is done when F_i = (F1 + F2)/2 >= F^d.
         Raises ``GraspError`` when ``max_close_steps`` pass without it, or at a joint limit.
         """
-        steps = {finger: np.zeros(sdh2.N_AXES) for finger in (sdh2.FINGER0, sdh2.FINGER2)}
-        for finger, step in steps.items():
-            step[finger.proximal_axis] = grasp.delta_theta_deg
-            step[finger.distal_axis] = grasp.delta_theta_deg * grasp.distal_ratio
         target = self._last_target if self._last_target is not None else self.joint_angles()
         contacts = ContactPair(None, None)
         for i in range(1, grasp.max_close_steps + 1):
-            for finger, contact in ((sdh2.FINGER0, contacts.p1), (sdh2.FINGER2, contacts.p2)):
-                if finger_force(contact) < grasp.force_desired_n:
-                    target = target + steps[finger]
-            if np.any(target > np.asarray(self.limits.max_deg)) or np.any(target < np.asarray(self.limits.min_deg)):
-                raise GraspError("the fingers closed to their joint limits without reaching the grasp force")
-            angles = self.move(target)
-            frame = self.read_tactile()
-            contacts = self.contact_points(frame)
+            target, angles, frame, contacts = self._close_step(target, contacts, grasp, (sdh2.FINGER0, sdh2.FINGER2))
             if contacts.force_n >= grasp.force_desired_n:
                 log.info("grasp reached %.2f N after %d steps", contacts.force_n, i)
                 return GraspResult(i, angles, frame, contacts)
         raise GraspError(f"no grasp: F_i stayed below {grasp.force_desired_n:g} N for {grasp.max_close_steps} steps")
+
+    def reestablish(self, finger: sdh2.Finger, grasp: GraspSpec, max_steps: int) -> GraspResult | None:
+        """Close one finger (as ``close_until`` does: fast while its pad reads nothing, then by
+        delta-theta) until its own force reaches F^d, while the other finger holds still and
+        holds the object. None when ``max_steps`` pass without it or at a joint limit."""
+        target = self.last_target if self.last_target is not None else self.joint_angles()
+        contacts = self.contact_points()
+        for i in range(1, max_steps + 1):
+            try:
+                target, angles, frame, contacts = self._close_step(target, contacts, grasp, (finger,))
+            except GraspError:
+                return None
+            if finger_force(contacts.p1 if finger is sdh2.FINGER0 else contacts.p2) >= grasp.force_desired_n:
+                return GraspResult(i, angles, frame, contacts)
+        return None
+
+    def _close_step(self, target: np.ndarray, contacts: ContactPair, grasp: GraspSpec, fingers):
+        """One closing step of the given fingers whose force is below F^d; then a frame."""
+        for finger, contact in ((sdh2.FINGER0, contacts.p1), (sdh2.FINGER2, contacts.p2)):
+            if finger in fingers and finger_force(contact) < grasp.force_desired_n:
+                size = grasp.delta_theta_deg if contact is not None else grasp.fast_delta_theta_deg
+                target = target + closing_step(finger, size, grasp.distal_ratio)
+        if np.any(target > np.asarray(self.limits.max_deg)) or np.any(target < np.asarray(self.limits.min_deg)):
+            raise GraspError("the fingers closed to their joint limits without reaching the grasp force")
+        angles = self.move(target)
+        frame = self.read_tactile()
+        return target, angles, frame, self.contact_points(frame)
 
     def power_off(self) -> None:
         """Power the joint controllers off; safe to call at any time, more than once."""
@@ -314,6 +334,15 @@ class Hand(ABC):
 
     def _close(self) -> None:
         pass
+
+
+def closing_step(finger, size_deg: float, distal_ratio: float) -> np.ndarray:
+    """The seven-axis change that closes one finger by ``size_deg`` (its distal joint by
+    ``distal_ratio`` times as much, so the fingertip translates towards the object)."""
+    step = np.zeros(sdh2.N_AXES)
+    step[finger.proximal_axis] = size_deg
+    step[finger.distal_axis] = size_deg * distal_ratio
+    return step
 
 
 def _finger_contact(frame: TactileFrame, finger: int) -> Contact | None:

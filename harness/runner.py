@@ -11,6 +11,7 @@ from typing import Any, Callable
 
 import sqlite_utils
 
+from harness.coverage import contour_coverage
 from harness.recognize import MIN_STEPS, public, recognize_steps, store_result
 from harness.session import open_hand
 from harness.spec import TrialSpec
@@ -41,8 +42,14 @@ def store_outcome(db: sqlite_utils.Database, record: TrialRecord, model, spec: T
     The nightly calls this in its parent process for records its workers made."""
     trial_id = save_trial(db, record, model, run=run)
     report = {"trial_id": trial_id, "object": record.object_name, "backend": record.backend, "seed": record.seed,
-              **summary(record), "message": record.message, **_recognition(db, trial_id, record, model, spec)}
+              **summary(record), "coverage": _coverage(record, model), "message": record.message, **_recognition(db, trial_id, record, model, spec)}
     return TrialOutcome(trial_id, record, report)
+
+
+def _coverage(record: TrialRecord, model) -> float | None:
+    """Share of the true contour the contacts covered (sim only: it needs the true pose)."""
+    share = contour_coverage(record.steps, model.contour.points)
+    return None if share is None else round(share, 4)
 
 
 def _recognition(db, trial_id: int, record: TrialRecord, model, spec: TrialSpec) -> dict[str, Any]:

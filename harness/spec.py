@@ -140,13 +140,19 @@ class GraspSpec:
     """
 
     delta_theta_deg: float = 0.25
+    #: Until its pad reads a contact a finger closes by this much a step (``Hand.close_until``):
+    #: ~1.5 mm of fingertip travel, so the step that meets the object adds at most ~2.4 N on
+    #: the 1.6 N/mm pads, below F^d, and the fine steps take over from there.
+    fast_delta_theta_deg: float = 1.0
     force_desired_n: float = 3.0
     max_close_steps: int = 400
     #: The preshape: proximal joints of fingers 0 and 2 at ``open_deg``, distal links at
-    #: ``tip_angle_deg`` from vertical. Closing keeps that angle (see ``distal_ratio``), so a
-    #: cradle contact (7.5 deg below the object's widest point) lands on the tip at 30 deg,
-    #: the middle of its four tactile rows.
-    open_deg: float = -45.0
+    #: ``tip_angle_deg`` from vertical. -60 deg is as wide as the hand opens with that tip angle
+    #: (the distal joint at 82.5 deg of its 90): about 150 mm between the fingertips, so an
+    #: object up to ~140 mm fits whatever its size. Closing keeps the tip angle (see
+    #: ``distal_ratio``), so a cradle contact (7.5 deg below the object's widest point) lands on
+    #: the tip at 30 deg, the middle of its four tactile rows, for any object.
+    open_deg: float = -60.0
     tip_angle_deg: float = 22.5
     #: Distal-joint change per step in units of delta-theta. Every joint varies by delta-theta
     #: (Algorithm 1, line 3); with -1 the distal joint turns back as the proximal closes, so the
@@ -155,7 +161,7 @@ class GraspSpec:
     distal_ratio: float = -1.0
 
     def validate(self) -> None:
-        _positive(self, "delta_theta_deg", "force_desired_n", "max_close_steps")
+        _positive(self, "delta_theta_deg", "fast_delta_theta_deg", "force_desired_n", "max_close_steps")
         if not -90.0 <= self.open_deg <= 0.0 or not -90.0 <= self.tip_angle_deg - self.open_deg <= 90.0:
             raise ConfigError("grasp.open_deg and grasp.tip_angle_deg must give a preshape within the joint limits")
 
@@ -187,13 +193,28 @@ class ManipulationSpec:
     max_steps: int = 3000
     joint_margin_deg: float = 1.0
     #: A contact this close to the outer edge of its pad's cells ends the direction: beyond,
-    #: the pad could no longer measure where it is (one cell pitch).
+    #: the pad could no longer measure where it is well enough (one cell pitch). Half a cell
+    #: (the last row's centre, where the vertex fit still locates a contact) turned the
+    #: cylinder 52-53 deg instead of 32-33, but the far contacts then reach the flat part of
+    #: the pad, where the simulated estimate is 1-2 mm off, and the cylinder's reconstruction
+    #: error rose from 0.10-0.14 to 0.46-1.8 mm RMS (object-1: 1.09 mm); 2.5 mm gave 41 deg
+    #: and 0.24 mm. One cell keeps Table II's reconstruction.
     edge_margin_m: float = 0.0034
+    #: A finger whose force falls below this after a move is losing its contact (rolling off a
+    #: corner or a flat's end): the direction ends before the contact is gone.
+    contact_min_n: float = 0.8
+    #: F_i above this after a move is a spike (a corner digging in): the direction ends.
+    force_spike_n: float = 9.0
+    #: A finger that lost its contact anyway closes until F^d for up to this many steps
+    #: (``Hand.reestablish``), at most ``max_regrasps`` times a trial.
+    regrasp_steps: int = 60
+    max_regrasps: int = 12
     estimator: str = "rolling"
 
     def validate(self) -> None:
         _positive(self, "delta_alpha_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
-        _non_negative(self, "joint_margin_deg", "edge_margin_m")
+        _non_negative(self, "joint_margin_deg", "edge_margin_m", "contact_min_n", "max_regrasps")
+        _positive(self, "force_spike_n", "regrasp_steps")
         if self.force_min_n >= self.force_max_n:
             raise ConfigError("manipulation.force_min_n must be below force_max_n")
         if self.estimator not in ESTIMATORS:

@@ -34,7 +34,7 @@ from harness.grasp import run_grasp
 from harness.hand import Contact, ContactPair, Hand
 from harness.rolling import ContactSample, PoseTracker
 from harness.spec import TrialSpec
-from harness.tactile import pack_values
+from harness.tactile import TactileFrame, pack_values
 
 CCW, CW = 1, -1
 #: Which way a contact heads on its pad: the mean of its displacements over the last few moves
@@ -50,7 +50,7 @@ class StepRecord:
 
     index: int
     direction: int
-    event: str  # "move", or "reverse:<friction|workspace|edge|circle|proximal>"
+    event: str  # "move", or "reverse:<friction|workspace|edge|circle|proximal|weak|spike>"
     q: np.ndarray  # measured angles (deg)
     q_cmd: np.ndarray  # commanded angles before the step (deg)
     frame: np.ndarray  # 486 uint16 texels, all pads
@@ -94,6 +94,8 @@ class TrialRecord:
     grasp_steps: int = 0
     grasp_force_n: float = 0.0
     reversals: list[tuple[int, str]] = field(default_factory=list)
+    #: (step index, finger) of every contact re-established during manipulation.
+    regrasps: list[tuple[int, int]] = field(default_factory=list)
     wall_s: float = 0.0
     #: The backend's clock over the trial: simulated time on ``sim``, the wall clock on ``real``.
     hand_s: float = 0.0
@@ -204,14 +206,17 @@ class Controller:
         q = hand.joint_angles()
         q_cmd = hand.last_target
         contacts = hand.contact_points(frame)
-        if hand.object_dropped() or not contacts.complete:
-            raise Stop("dropped", "the object left the grasp" if contacts.complete else "a finger lost its contact")
+        if hand.object_dropped() or (contacts.p1 is None and contacts.p2 is None):
+            raise Stop("dropped", "the object left the grasp")
+        if not contacts.complete:
+            frame, contacts = self.reestablish(index, contacts)
+            q, q_cmd = hand.joint_angles(), hand.last_target
         samples = (_sample(contacts.p1), _sample(contacts.p2))
         l1 = l2 = delta = delta_paper = 0.0
         d = eq.distance(contacts.p1.point, contacts.p2.point)
-        if self.previous is None:
+        if self.tracker is None:
             self.tracker = PoseTracker.start(samples[0])
-        else:
+        elif self.previous is not None:
             (a1, a2), (b1, b2) = self.previous, samples
             l1 = b1.u - a1.u if a1.pad == b1.pad else 0.0
             l2 = b2.u - a2.u if a2.pad == b2.pad else 0.0
@@ -249,6 +254,24 @@ class Controller:
         if self.on_step is not None:
             self.on_step(step)
 
+    def reestablish(self, index: int, contacts: ContactPair) -> tuple[TactileFrame, ContactPair]:
+        """One finger lost its contact while the other still holds: close that finger until its
+        force is back at F^d (``Hand.reestablish``), and turn the other way, since going on
+        would roll the contact off again. No rolling step is estimated across the gap (the
+        contact landed somewhere new on the object). The object is dropped only when this
+        fails, or after ``max_regrasps`` of them."""
+        finger = sdh2.FINGER0 if contacts.p1 is None else sdh2.FINGER2
+        if len(self.record.regrasps) >= self.m.max_regrasps:
+            raise Stop("dropped", f"finger {finger.index} lost its contact again after {self.m.max_regrasps} re-grasps")
+        result = self.hand.reestablish(finger, self.spec.grasp, self.m.regrasp_steps)
+        if result is None or not result.contacts.complete:
+            raise Stop("dropped", f"finger {finger.index} lost its contact and closing it found the object no more")
+        self.record.regrasps.append((index, finger.index))
+        self.record.reversals.append((index, "contact"))
+        self.direction = -self.direction
+        self.previous = None
+        return result.frame, result.contacts
+
     def heading(self, finger: int) -> int:
         """Which way the finger's contact heads on its pad in the current direction (+1 towards
         the tip, -1 towards the joint, 0 unknown). Until the direction has a few moves of its
@@ -262,9 +285,27 @@ class Controller:
             return 0
         return 0 if abs(mean) < TREND_MIN_M else int(np.sign(mean))
 
+    def pad_warning(self, contacts: ContactPair) -> str:
+        """What the pads show before a contact is lost: a finger's force falling far below the
+        grip (the contact is rolling off a corner or an edge of the object, or slipping), or a
+        force spike (a corner digging in, a second contact). Either ends the direction; only
+        after a move in it (the move back is what the reversal is for)."""
+        last = self.record.steps[-1] if self.record.steps else None
+        if last is None or last.event != "move" or last.direction != self.direction:
+            return ""
+        weakest = min(contacts.p1.force_n, contacts.p2.force_n)
+        if weakest < self.m.contact_min_n:
+            return "weak"
+        if contacts.force_n > self.m.force_spike_n:
+            return "spike"
+        return ""
+
     def plan(self, contacts: ContactPair, q_cmd: np.ndarray) -> tuple[np.ndarray | None, str]:
         """Lines 12-15: the next targets, or the reason to reverse."""
         m = self.m
+        reason = self.pad_warning(contacts)
+        if reason:
+            return None, reason
         placed = []
         for finger, contact in ((sdh2.FINGER0, contacts.p1), (sdh2.FINGER2, contacts.p2)):
             if contact.pad.layout.part != "distal":
@@ -316,6 +357,8 @@ def summary(record: TrialRecord) -> dict:
         "steps": record.moves,
         "cycles_completed": record.cycles_completed,
         "reversals": len(record.reversals),
+        "reversal_reasons": _reasons(record),
+        "regrasps": len(record.regrasps),
         "alpha_min_deg": _deg(alpha.min()) if alpha.size else None,
         "alpha_max_deg": _deg(alpha.max()) if alpha.size else None,
         "alpha_error_rms_deg": None,
@@ -339,6 +382,14 @@ def summary(record: TrialRecord) -> dict:
         out["true_alpha_min_deg"] = _deg(true_alpha.min())
         out["true_alpha_max_deg"] = _deg(true_alpha.max())
     return out
+
+
+def _reasons(record: TrialRecord) -> dict[str, int]:
+    """How many directions each reversal condition ended."""
+    counts: dict[str, int] = {}
+    for _, reason in record.reversals:
+        counts[reason] = counts.get(reason, 0) + 1
+    return dict(sorted(counts.items()))
 
 
 def _deg(value: float) -> float:

@@ -1,7 +1,7 @@
 """Where the simulated experimenter holds the object before the fingers close (Algorithm 1, line 3).
 
 The hand's preshape does not depend on the object (``Hand.prepare_two_finger_grasp``): fingers 0
-and 2 face each other, wide open, each distal link at ``tip_angle_deg`` from vertical. Closing
+and 2 face each other, opened as wide as the hand goes, each distal link at ``tip_angle_deg`` from vertical. Closing
 turns the proximal joints by +delta-theta and the distal joints back by as much, so each distal
 link *translates* along a circle of radius L1 about its proximal joint, and its rounded tip keeps
 its orientation. The experimenter (this module, or the real person) holds the object where both
@@ -65,13 +65,35 @@ def plan_placement(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, 
         theta1 = _proximal_angle_for(finger, phi2, rel)
         touch[finger.proximal_axis] = np.degrees(theta1)
         touch[finger.distal_axis] = np.degrees(phi2 - theta1)
-        if not kinematics.within_limits(finger, theta1, phi2 - theta1, margin_deg=1.0):
-            raise ObjectError("the object is too large or too small for a two-finger grasp")
         if np.degrees(theta1) < angles_deg[finger.proximal_axis] + 0.5:
-            raise ObjectError("the object is too large for the preshape: the fingers would start inside it")
+            raise ObjectError(too_large_message(pts, angles_deg))
+        if not kinematics.within_limits(finger, theta1, phi2 - theta1, margin_deg=1.0):
+            raise ObjectError(f"the object is too small for the two-finger grasp: {np.ptp(pts[:, 0]) * 1000:.0f} mm "
+                              f"wide; the fingertips meet at about {MIN_WIDTH_MM:.0f} mm")
     pose = PlanarPose(float(x[0]), float(x[1]), float(theta))
     _check_clearance(pose, contour_m, touch)
     return Placement(pose, touch)
+
+
+#: The narrowest object the two fingertips can take between them (mm): the SDH2's ~10 mm.
+MIN_WIDTH_MM = 10.0
+
+
+def opening_mm(angles_deg: np.ndarray) -> float:
+    """The gap between the two fingertips' surfaces (mm) with the fingers at ``angles_deg``:
+    the widest object the open hand can take between fingers 0 and 2."""
+    centres = []
+    for finger in (sdh2.FINGER0, sdh2.FINGER2):
+        _, distal = kinematics.finger_links_deg(finger, angles_deg)
+        centres.append(distal.to_grasp(np.array([0.0, sdh2.L2 - sdh2.TIP_RADIUS])))
+    return float(abs(centres[1][0] - centres[0][0]) - 2 * sdh2.TIP_RADIUS) * 1000.0
+
+
+def too_large_message(points_m: np.ndarray, angles_deg: np.ndarray) -> str:
+    """Why the object cannot be taken: its width across the fingers against the hand's range."""
+    width = float(np.ptp(points_m[:, 0])) * 1000.0
+    return (f"the object is too large for the two-finger grasp: {width:.0f} mm wide across the fingers "
+            f"as presented; the hand takes {MIN_WIDTH_MM:.0f}-{opening_mm(angles_deg):.0f} mm between fingers 0 and 2")
 
 
 def _upper_intersection(c0: np.ndarray, c1: np.ndarray, radius: float) -> np.ndarray | None:

@@ -1,0 +1,138 @@
+"""Issue 10: a grasp that fits the object as presented, contact kept or re-established, coverage."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from harness import sdh2
+from harness.coverage import MAX_GAP_MM, contour_coverage
+from harness.errors import ObjectError
+from harness.grasp import run_grasp
+from harness.recognition.models import model_from_spec
+from harness.recognition.shapes import build_shape
+from harness.sim.placement import opening_mm, plan_placement
+from harness.spec import PlacementSpec, TrialSpec
+from harness.trial import CCW, Controller, TrialRecord
+
+from test_trial import _contacts
+
+
+def _preshape(spec: TrialSpec) -> np.ndarray:
+    proximal, distal = spec.grasp.preshape_deg()
+    return np.array([90.0, proximal, distal, -90.0, 0.0, proximal, distal])
+
+
+def _cylinder(r: float):
+    return model_from_spec({"name": f"cyl{r:g}", "kind": "cylinder", "params": {"r": r}})
+
+
+@pytest.mark.parametrize("r", [8.0, 68.0])
+def test_a_small_and_a_large_cylinder_are_grasped_from_the_same_preshape(spec, r):
+    from harness.sim.hand import SimHand
+
+    with SimHand(spec, seed=1) as hand:
+        result = run_grasp(hand, _cylinder(r), spec)
+        assert result.contacts.force_n >= spec.grasp.force_desired_n
+        assert result.contacts.force_n < 1.5 * spec.grasp.force_desired_n
+        assert result.contacts.p1.pad.name == "finger0_distal" and result.contacts.p2.pad.name == "finger2_distal"
+        # the fingertips' gap at first contact is the object's width, whatever its size
+        gap = result.contacts.p2.point[0] - result.contacts.p1.point[0]
+        assert gap * 1000.0 == pytest.approx(2 * r, abs=6.0)
+
+
+def test_the_grasp_closes_fast_until_a_pad_touches_then_by_delta_theta(spec):
+    from harness.sim.hand import SimHand
+
+    with SimHand(spec, seed=2) as hand:
+        hand.prepare_two_finger_grasp(spec.grasp)
+        hand.present_object(_cylinder(20.0))
+        moves = []
+        original = hand.move
+        hand.move = lambda target, *a: moves.append(np.array(target)) or original(target, *a)
+        hand.close_until(spec.grasp)
+    steps = np.abs(np.diff(np.array(moves)[:, 1]))
+    fast, fine = spec.grasp.fast_delta_theta_deg, spec.grasp.delta_theta_deg
+    assert steps[0] == pytest.approx(fast) and steps[-1] in (pytest.approx(fine), 0.0)
+    assert np.count_nonzero(np.isclose(steps, fast)) > 10  # most of the long way from wide open
+    assert set(np.round(steps, 6)) <= {0.0, fine, fast}
+
+
+def test_too_large_says_the_object_width_and_the_hands_range():
+    spec = TrialSpec()
+    contour, _ = build_shape("cylinder", {"r": 80.0})
+    with pytest.raises(ObjectError) as error:
+        plan_placement(contour.points / 1000.0, 0.0, _preshape(spec), PlacementSpec())
+    message = str(error.value)
+    assert "160 mm wide" in message and f"10-{opening_mm(_preshape(spec)):.0f} mm" in message
+    assert 140.0 <= opening_mm(_preshape(spec)) <= 160.0
+
+
+@pytest.mark.parametrize("kind, params", [("cylinder", {"r": 68.0}), ("rounded-rect", {"w": 70, "h": 50, "r": 5}),
+                                          ("rounded-rect", {"w": 38, "h": 38, "r": 1})])
+def test_objects_the_hand_can_hold_fit_at_every_presented_tilt(kind, params):
+    spec = TrialSpec()
+    contour, _ = build_shape(kind, params)
+    for tilt in np.radians(np.linspace(-15, 15, 13)):
+        plan_placement(contour.points / 1000.0, float(tilt), _preshape(spec), PlacementSpec())
+
+
+def test_a_lost_contact_is_re_established_by_closing_that_finger(spec):
+    from harness.sim.hand import SimHand
+
+    with SimHand(spec, seed=1) as hand:
+        run_grasp(hand, _cylinder(30.0), spec)  # the experimenter still holds the object
+        target = hand.last_target
+        target[sdh2.FINGER0.proximal_axis] -= 3.0  # finger 0 opens away from the object
+        target[sdh2.FINGER0.distal_axis] += 3.0
+        hand.move(target)
+        assert hand.contact_points().p1 is None
+        record = TrialRecord("cyl30", "sim", 1, spec, "")
+        controller = Controller(hand, spec, record)
+        controller.step(0)
+        assert record.regrasps == [(0, 0)] and record.reversals == [(0, "contact")]
+        assert controller.direction == -CCW and record.status == "running"
+        contacts = hand.contact_points()
+        assert contacts.complete and contacts.p1.force_n >= 0.5 * spec.grasp.force_desired_n
+
+
+def _controller_after_a_move(spec: TrialSpec) -> Controller:
+    record = TrialRecord("x", "sim", 0, spec, "")
+    record.steps.append(SimpleNamespace(event="move", direction=CCW))
+    return Controller(None, spec, record)
+
+
+def test_a_fading_contact_or_a_force_spike_ends_the_direction():
+    spec = TrialSpec()
+    controller = _controller_after_a_move(spec)
+    q = np.array([90.0, -27.0, 50.0, -90.0, 0.0, -27.0, 50.0])
+    assert controller.pad_warning(_contacts(q, 3.0)) == ""
+    assert controller.pad_warning(_contacts(q, 0.5)) == "weak"
+    assert controller.pad_warning(_contacts(q, 12.0)) == "spike"
+    controller.direction = -CCW  # just reversed: the move back is allowed
+    assert controller.pad_warning(_contacts(q, 0.5)) == ""
+
+
+def _steps_on_circle(arc_deg: np.ndarray, r_mm: float, pose=(0.0, 0.0, 0.0)):
+    """Steps whose finger-0 contact runs over ``arc_deg`` of a circle and finger 2 stays put."""
+    x, z, theta = pose
+    c, s = np.cos(theta), np.sin(theta)
+
+    def world(angle):
+        p = r_mm / 1000.0 * np.array([np.cos(angle), np.sin(angle)])
+        return np.array([c * p[0] - s * p[1] + x, s * p[0] + c * p[1] + z])
+
+    return [SimpleNamespace(true_pose=pose, s1=world(np.radians(a)), s2=world(0.0)) for a in arc_deg]
+
+
+def test_coverage_is_the_share_of_the_perimeter_the_contacts_rolled_over():
+    contour, _ = build_shape("cylinder", {"r": 10.0})
+    quarter = _steps_on_circle(np.linspace(90.0, 180.0, 46), 10.0)
+    assert contour_coverage(quarter, contour.points) == pytest.approx(0.25, abs=0.01)
+    moved = _steps_on_circle(np.linspace(90.0, 180.0, 46), 10.0, pose=(0.02, 0.1, 0.7))
+    assert contour_coverage(moved, contour.points) == pytest.approx(0.25, abs=0.01)
+    # jumps longer than MAX_GAP_MM (here 2 pi 10 / 8 = 7.9 mm) were not rolled over
+    assert 2 * np.pi * 10.0 / 8 > MAX_GAP_MM
+    jumps = _steps_on_circle(np.arange(0.0, 360.0, 45.0), 10.0)
+    assert contour_coverage(jumps, contour.points) == pytest.approx(0.0, abs=1e-9)
+    assert contour_coverage([SimpleNamespace(true_pose=None, s1=None, s2=None)], contour.points) is None
