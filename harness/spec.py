@@ -178,15 +178,22 @@ class ManipulationSpec:
     """Algorithm 1, lines 6-21, with Table III's values (delta-alpha^d 1 deg, rho 1 mm).
 
     F_min and F_max bracket F^d = 3 N wider than one rho step changes the grip (~0.8 N on our
-    1.6 N/mm pads), so regulation settles instead of hunting. ``mu`` is the friction
+    1.6 N/mm pads), so regulation settles instead of hunting. F_min was 2.0 N: a 50 x 30 mm box
+    then slid out at 1.9-2.3 N, its 2 N weight carried by the grip's friction; at 2.4 it
+    stays (2.5 also did, but F^d = 2.5 must stay configurable). ``mu`` is the friction
     coefficient the controller assumes for its friction check (the simulator's is 1.0; a
     controller should not rely on all of it). ``estimator`` chooses the alpha the trial reports:
     ``rolling`` (``harness.rolling``) or ``paper`` (eq. 8); both are always recorded.
     """
 
     delta_alpha_deg: float = 1.0
+    #: Adapt delta-alpha^d to the object's size (``harness.trial.step_angle``): the contacts move
+    #: this far per step, within the two bounds; 0 keeps ``delta_alpha_deg`` for every object.
+    step_arc_mm: float = 0.0
+    delta_alpha_min_deg: float = 0.5
+    delta_alpha_max_deg: float = 3.0
     rho_mm: float = 1.0
-    force_min_n: float = 2.0
+    force_min_n: float = 2.4
     force_max_n: float = 4.5
     mu: float = 0.7
     cycles: int = 3
@@ -212,8 +219,10 @@ class ManipulationSpec:
     estimator: str = "rolling"
 
     def validate(self) -> None:
-        _positive(self, "delta_alpha_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
-        _non_negative(self, "joint_margin_deg", "edge_margin_m", "contact_min_n", "max_regrasps")
+        _positive(self, "delta_alpha_deg", "delta_alpha_min_deg", "delta_alpha_max_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
+        _non_negative(self, "joint_margin_deg", "edge_margin_m", "contact_min_n", "max_regrasps", "step_arc_mm")
+        if self.delta_alpha_min_deg > self.delta_alpha_max_deg:
+            raise ConfigError("manipulation.delta_alpha_min_deg must not exceed delta_alpha_max_deg")
         _positive(self, "force_spike_n", "regrasp_steps")
         if self.force_min_n >= self.force_max_n:
             raise ConfigError("manipulation.force_min_n must be below force_max_n")

@@ -33,7 +33,7 @@ from harness.errors import GraspError, HandError
 from harness.grasp import run_grasp
 from harness.hand import Contact, ContactPair, Hand
 from harness.rolling import ContactSample, PoseTracker
-from harness.spec import TrialSpec
+from harness.spec import ManipulationSpec, TrialSpec
 from harness.tactile import TactileFrame, pack_values
 
 CCW, CW = 1, -1
@@ -320,7 +320,7 @@ class Controller:
         p1_cmd, p2_cmd = placed[0][3], placed[1][3]
         d_next = eq.distance(p1_cmd, p2_cmd) + eq.delta_d(contacts.force_n, m.force_min_n, m.force_max_n,
                                                           m.rho_mm / 1000.0)
-        nxt = eq.next_contacts(p1_cmd, p2_cmd, d_next, np.radians(m.delta_alpha_deg), self.direction)
+        nxt = eq.next_contacts(p1_cmd, p2_cmd, d_next, step_angle(m, d_next), self.direction)
         if nxt is None:
             return None, "circle"
         target = q_cmd.copy()
@@ -336,6 +336,19 @@ class Controller:
         if not eq.within_friction_cone(normals[0], normals[1], nxt[0], nxt[1], m.mu):
             return None, "friction"
         return target, ""
+
+
+def step_angle(m: ManipulationSpec, d: float) -> float:
+    """Delta-alpha^d (rad) for contacts ``d`` (m) apart. With ``step_arc_mm`` set, the step is
+    the angle that moves each contact that far round the circle of diameter d (Table III's
+    1 deg at d = 80 mm for 0.7 mm), within ``delta_alpha_min_deg``..``delta_alpha_max_deg``: a
+    small object then turns by steps the joints can make (1 deg on a 16 mm object is 0.14 mm
+    of fingertip travel, below the SDH2's smallest reliable move), a large one by steps that
+    keep the contacts' travel per move as on Table II's objects. Else ``delta_alpha_deg``."""
+    if m.step_arc_mm <= 0.0 or d <= 0.0:
+        return float(np.radians(m.delta_alpha_deg))
+    angle = np.degrees(m.step_arc_mm / 1000.0 / (d / 2.0))
+    return float(np.radians(np.clip(angle, m.delta_alpha_min_deg, m.delta_alpha_max_deg)))
 
 
 def _sample(contact: Contact) -> ContactSample:

@@ -136,3 +136,16 @@ def test_coverage_is_the_share_of_the_perimeter_the_contacts_rolled_over():
     jumps = _steps_on_circle(np.arange(0.0, 360.0, 45.0), 10.0)
     assert contour_coverage(jumps, contour.points) == pytest.approx(0.0, abs=1e-9)
     assert contour_coverage([SimpleNamespace(true_pose=None, s1=None, s2=None)], contour.points) is None
+
+
+def test_delta_alpha_adapts_to_the_object_size_within_its_bounds():
+    from harness.spec import ManipulationSpec
+    from harness.trial import step_angle
+
+    fixed = ManipulationSpec()
+    assert np.degrees(step_angle(fixed, 0.016)) == pytest.approx(1.0)
+    adaptive = ManipulationSpec(step_arc_mm=0.7)
+    assert np.degrees(step_angle(adaptive, 0.080)) == pytest.approx(1.0, rel=0.01)  # Table III at r = 40 mm
+    assert np.degrees(step_angle(adaptive, 0.136)) == pytest.approx(0.59, abs=0.01)
+    assert np.degrees(step_angle(adaptive, 0.016)) == pytest.approx(adaptive.delta_alpha_max_deg)
+    assert np.degrees(step_angle(adaptive, 0.500)) == pytest.approx(adaptive.delta_alpha_min_deg)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pybullet as pb
 
 from harness import sdh2
 from harness.errors import HandError
@@ -18,7 +19,7 @@ from harness.hand import Hand
 from harness.motion import MoveProfile
 from harness.recognition.models import ObjectModel
 from harness.sim.objects import PlanarPose, SimObject, prism_geometry
-from harness.sim.placement import Placement, plan_placement
+from harness.sim.placement import Placement, plan_presented
 from harness.sim.tactile_rays import RayTactile
 from harness.sim.world import World
 from harness.spec import TrialSpec
@@ -29,6 +30,10 @@ HOME_DEG = np.zeros(sdh2.N_AXES)
 #: reports the move done once every axis turns slower than this (deg/s), within a cap of substeps.
 STILL_DEG_S = 1.0
 MAX_SETTLE_SUBSTEPS = 240
+#: How far below its placement the object may be (m): lower than LOWERED_M and touching no
+#: finger, or lower than FELL_M at all, it has left the hand (``SimHand.object_dropped``).
+LOWERED_M = 0.03
+FELL_M = 0.10
 
 
 class SimHand(Hand):
@@ -60,14 +65,15 @@ class SimHand(Hand):
     # -- the experimenter's part ----------------------------------------------------------------
     def present_object(self, model: ObjectModel) -> Placement:
         """Hold the object between fingers 0 and 2 (gravity off) where closing from the current
-        preshape will cradle it (``harness.sim.placement``)."""
+        preshape will cradle it (``harness.sim.placement``), turning it a little when it does not
+        fit as first presented."""
         if self.object is not None:
             self.object.remove()
             self.object = self._hold = None
         p = self.spec.placement
         theta = np.radians(p.orientation_deg + self.placement_rng.uniform(-1, 1) * p.orientation_jitter_deg)
         dz = self.placement_rng.uniform(-1, 1) * p.height_jitter_mm / 1000.0
-        placement = plan_placement(model.contour.points / 1000.0, float(theta), self.joint_angles(), p, dz)
+        placement = plan_presented(model.contour.points / 1000.0, float(theta), self.joint_angles(), p, dz)
         geometry = prism_geometry(model.contour, model.height_mm, self.spec.sim.object_mass_kg,
                                   self.spec.sim.contour_points)
         self.world.set_gravity(True)
@@ -92,11 +98,18 @@ class SimHand(Hand):
     object_pose = object_truth
 
     def object_dropped(self) -> bool:
-        """The object fell out of the grasp: far below where it was placed, or touching nothing."""
+        """The object has really left the hand: it tipped out of the grasp plane, fell far, or
+        lies well below where it was placed touching no finger. Below alone is no drop: a long
+        box rolled between the fingertips slides along them by centimetres and stays held."""
         if self.object is None or self.placement is None:
             return False
         pose = self.object.pose()
-        return pose.z < self.placement.pose.z - 0.03 or pose.tilt > np.radians(45)
+        if pose.tilt > np.radians(45) or pose.z < self.placement.pose.z - FELL_M:
+            return True
+        return pose.z < self.placement.pose.z - LOWERED_M and not self._touches_hand()
+
+    def _touches_hand(self) -> bool:
+        return bool(pb.getContactPoints(self.world.hand, self.object.body, physicsClientId=self.world.client))
 
     @property
     def sim_time_s(self) -> float:

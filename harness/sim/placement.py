@@ -34,6 +34,28 @@ class Placement:
     touch_deg: np.ndarray  # (7,) where the plan expects the first contact
 
 
+#: When the object does not fit the cradle as first presented, the experimenter turns it by
+#: these steps (deg, in order) and tries again, as a person would.
+RETRY_TURNS_DEG = (5.0, -5.0, 10.0, -10.0, 15.0, -15.0, 20.0, -20.0, 30.0, -30.0)
+
+
+def plan_presented(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, spec: PlacementSpec,
+                   height_offset: float = 0.0) -> Placement:
+    """``plan_placement`` at ``theta``, else at the first turn of ``RETRY_TURNS_DEG`` that fits.
+
+    The first failure is what is raised when none fits: for an object wider than the hand's
+    opening, that is the too-large message with its width and the range."""
+    try:
+        return plan_placement(contour_m, theta, angles_deg, spec, height_offset)
+    except ObjectError as first:
+        for turn in RETRY_TURNS_DEG:
+            try:
+                return plan_placement(contour_m, theta + np.radians(turn), angles_deg, spec, height_offset)
+            except ObjectError:
+                continue
+        raise first
+
+
 def plan_placement(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, spec: PlacementSpec,
                    height_offset: float = 0.0) -> Placement:
     """Object pose for the contour (object frame, m) turned by ``theta``, fingers at ``angles_deg``.
@@ -66,7 +88,9 @@ def plan_placement(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, 
         touch[finger.proximal_axis] = np.degrees(theta1)
         touch[finger.distal_axis] = np.degrees(phi2 - theta1)
         if np.degrees(theta1) < angles_deg[finger.proximal_axis] + 0.5:
-            raise ObjectError(too_large_message(pts, angles_deg))
+            if np.ptp(pts[:, 0]) * 1000.0 > opening_mm(angles_deg):
+                raise ObjectError(too_large_message(pts, angles_deg))
+            raise ObjectError("at this orientation the cradle would put a fingertip inside the object")
         if not kinematics.within_limits(finger, theta1, phi2 - theta1, margin_deg=1.0):
             raise ObjectError(f"the object is too small for the two-finger grasp: {np.ptp(pts[:, 0]) * 1000:.0f} mm "
                               f"wide; the fingertips meet at about {MIN_WIDTH_MM:.0f} mm")
