@@ -182,10 +182,11 @@ class ManipulationSpec:
     then slid out at 1.9-2.3 N, its 2 N weight carried by the grip's friction; at 2.4 it
     stays (2.5 also did, but F^d = 2.5 must stay configurable). ``mu`` is the friction
     coefficient the controller assumes for its friction check (the simulator's is 1.0; a
-    controller should not rely on all of it: the object's weight also pulls along the pads.
-    At 0.7 a 90 x 40 mm box squeezed out at phi = 33 deg; 0.55, 29 deg, holds it, and changed
-    no Table II trial, whose directions end at the pad edge or the workspace). ``estimator`` chooses the alpha the trial reports:
-    ``rolling`` (``harness.rolling``) or ``paper`` (eq. 8); both are always recorded.
+    controller should not rely on all of it: the object's weight pulls along the pads too).
+    At 0.7 (35 deg) a 90 x 40 mm box squeezed out at phi = 33 deg; 0.65 holds it, and
+    Table II's directions end at the pad edge or the workspace either way. ``estimator``
+    chooses the alpha the trial reports: ``rolling`` (``harness.rolling``) or ``paper``
+    (eq. 8); both are always recorded.
     """
 
     delta_alpha_deg: float = 1.0
@@ -197,7 +198,7 @@ class ManipulationSpec:
     rho_mm: float = 1.0
     force_min_n: float = 2.4
     force_max_n: float = 4.5
-    mu: float = 0.55
+    mu: float = 0.65
     cycles: int = 3
     max_steps: int = 3000
     joint_margin_deg: float = 1.0

@@ -333,9 +333,27 @@ class Controller:
             target[finger.proximal_axis], target[finger.distal_axis] = np.degrees(solution)
             _, distal = kinematics.finger_links(finger, *solution)
             normals.append(distal.rotate(local_normal))
-        if not eq.within_friction_cone(normals[0], normals[1], nxt[0], nxt[1], m.mu):
+        if not eq.within_friction_cone(normals[0], normals[1], nxt[0], nxt[1], m.mu) \
+                and not self.back_into_cone(placed, q_cmd, normals, nxt):
             return None, "friction"
         return target, ""
+
+    def back_into_cone(self, placed, q_cmd: np.ndarray, normals, nxt) -> bool:
+        """A step outside the friction cone is still taken when the contacts are outside it
+        already and the step brings them back towards it (the larger phi shrinks): after a slip
+        has turned the object on the pads, both directions can start outside the cone, and the
+        paper's check alone would leave the hand stuck. A step that leaves the cone, or goes
+        further out, still ends the direction."""
+        now = [kinematics.finger_links_deg(finger, q_cmd)[1].rotate(local_normal)
+               for finger, _, local_normal, _ in placed]
+        here = (placed[0][3], placed[1][3])
+        return _larger_phi(normals, nxt) < _larger_phi(now, here)
+
+
+def _larger_phi(normals, points) -> float:
+    """The larger of the two contacts' friction angles phi (rad)."""
+    seg = points[1] - points[0]
+    return max(eq.friction_angle(normals[0], seg), eq.friction_angle(normals[1], -seg))
 
 
 def step_angle(m: ManipulationSpec, d: float) -> float:
