@@ -11,7 +11,7 @@ from harness.errors import ObjectError
 from harness.grasp import run_grasp
 from harness.recognition.models import model_from_spec
 from harness.recognition.shapes import build_shape
-from harness.sim.placement import opening_mm, plan_placement
+from harness.sim.placement import MAX_LOPSIDED_DEG, RETRY_TURNS_DEG, opening_mm, plan_placement, plan_presented
 from harness.spec import PlacementSpec, TrialSpec
 from harness.trial import CCW, Controller, TrialRecord
 
@@ -74,7 +74,10 @@ def test_objects_the_hand_can_hold_fit_at_every_presented_tilt(kind, params):
     spec = TrialSpec()
     contour, _ = build_shape(kind, params)
     for tilt in np.radians(np.linspace(-15, 15, 13)):
-        plan_placement(contour.points / 1000.0, float(tilt), _preshape(spec), PlacementSpec())
+        placement = plan_presented(contour.points / 1000.0, float(tilt), _preshape(spec), PlacementSpec())
+        touch = placement.touch_deg
+        assert abs(touch[1] - touch[5]) <= MAX_LOPSIDED_DEG  # held near the middle, not off to one side
+        assert abs(placement.pose.theta - tilt) <= np.radians(max(RETRY_TURNS_DEG)) + 1e-9
 
 
 def test_a_lost_contact_is_re_established_by_closing_that_finger(spec):
@@ -149,3 +152,35 @@ def test_delta_alpha_adapts_to_the_object_size_within_its_bounds():
     assert np.degrees(step_angle(adaptive, 0.136)) == pytest.approx(0.59, abs=0.01)
     assert np.degrees(step_angle(adaptive, 0.016)) == pytest.approx(adaptive.delta_alpha_max_deg)
     assert np.degrees(step_angle(adaptive, 0.500)) == pytest.approx(adaptive.delta_alpha_min_deg)
+
+
+def _uneven_contacts(q_deg, force_n, rows):
+    """A ContactPair with finger 0's contact at ``rows[0]`` and finger 2's at ``rows[1]``."""
+    from harness import kinematics
+    from harness.hand import ContactPair, _finger_contact
+    from harness.pads import PADS
+    from harness.spec import SensorSpec
+    from harness.tactile import summarise
+
+    values = [np.zeros((p.rows, p.cols), np.uint16) for p in PADS]
+    counts = int(round(force_n * SensorSpec().counts_per_newton))
+    for index, row in zip((1, 5), rows):
+        values[index][row, 2] = values[index][row, 3] = counts // 2
+    frame = summarise(values, SensorSpec(), kinematics.pad_link_poses(q_deg), 0.0)
+    return ContactPair(_finger_contact(frame, 0), _finger_contact(frame, 2))
+
+
+def test_outside_the_friction_cone_only_the_step_back_towards_it_is_taken():
+    from dataclasses import replace
+
+    spec = TrialSpec()
+    spec = replace(spec, manipulation=replace(spec.manipulation, mu=0.05))  # a 2.9 deg cone
+    q = np.array([90.0, -27.0, 50.0, -90.0, 0.0, -27.0, 50.0])
+    contacts = _uneven_contacts(q, 3.0, (2, 10))  # the contacts far apart along the pads
+    outcomes = {}
+    for direction in (CCW, -CCW):
+        controller = Controller(None, spec, TrialRecord("x", "sim", 0, spec, ""))
+        controller.direction = direction
+        target, reason = controller.plan(contacts, q)
+        outcomes[direction] = "move" if target is not None else reason
+    assert sorted(outcomes.values()) == ["friction", "move"]

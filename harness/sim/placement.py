@@ -94,10 +94,18 @@ def plan_placement(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, 
         if not kinematics.within_limits(finger, theta1, phi2 - theta1, margin_deg=1.0):
             raise ObjectError(f"the object is too small for the two-finger grasp: {np.ptp(pts[:, 0]) * 1000:.0f} mm "
                               f"wide; the fingertips meet at about {MIN_WIDTH_MM:.0f} mm")
+    if abs(touch[sdh2.FINGER0.proximal_axis] - touch[sdh2.FINGER2.proximal_axis]) > MAX_LOPSIDED_DEG:
+        raise ObjectError("at this orientation the cradle would hold the object far off-centre")
     pose = PlanarPose(float(x[0]), float(x[1]), float(theta))
     _check_clearance(pose, contour_m, touch)
     return Placement(pose, touch)
 
+
+#: The two fingers' proximal angles at first contact may differ by this much (deg). An uneven
+#: contour can put both cradle points on one side, one finger closed past vertical and the
+#: other wide open: the object (a mesh section at 60-78 deg) fell as soon as it was let go.
+#: Rounded boxes tilted by 15 deg reach 50 deg and are held.
+MAX_LOPSIDED_DEG = 55.0
 
 #: The narrowest object the two fingertips can take between them (mm): the SDH2's ~10 mm.
 MIN_WIDTH_MM = 10.0
