@@ -26,6 +26,10 @@ OTHER_SHAPES = (("wide-ellipse", "ellipse", {"a": 40.0, "b": 28.0}),
                 ("hexagon", "polygon", {"n": 6.0, "r": 40.0, "fillet": 8.0}),
                 ("squircle", "superellipse", {"a": 36.0, "b": 30.0, "n": 3.0}),
                 ("bean", "bean", {}))
+#: The recognition column compares reconstructions, so it uses one matcher for all of them: the
+#: paper's R^2 test, which names a best model on one grasp (the probabilistic matcher answers
+#: unknown when near neighbours are enrolled; ``harness.zoo_bench`` measures it).
+MATCHER = "paper"
 #: ``paper`` with eqs. 9-16 taken strictly, the way it was before the near-tangent case.
 STRICT = "paper-strict"
 
@@ -41,7 +45,8 @@ def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = Non
     for trial_id in ids:
         trial = load_trial(db, trial_id)
         for method in METHODS:
-            result = recognize_steps(db, trial["steps"], MatchSpec(method=method), method, trial["object_contour"])
+            spec = MatchSpec(method=method, matcher=MATCHER)
+            result = recognize_steps(db, trial["steps"], spec, method, trial["object_contour"])
             rows.append({"trial_id": trial_id, "object": trial["object"], "seed": trial["seed"], "method": method,
                          "rms_mm": result["reconstruction_rms_mm"], "right": result["recognized"] == trial["object"],
                          "recognized": result["recognized"], "fallback": result["fallback_fraction"]})

@@ -60,3 +60,14 @@ def test_pads_locate_contacts_from_the_flat_part_to_the_tip_on_shapes_they_were_
         centroid = s.values.sum(axis=1) @ np.arange(layout.rows) / s.values.sum()
         centroid_error.append(abs(float(layout.row_u(centroid)) - s.u_true))
     assert np.median(np.abs([s.u - s.u_true for s in samples])) < np.median(centroid_error)
+
+
+def test_every_preshape_the_sensing_bench_grasps_from_is_a_valid_grasp():
+    from dataclasses import replace
+
+    from harness.sim.sensing import TIP_ANGLES_DEG
+    from harness.spec import TrialSpec
+
+    base = TrialSpec()
+    for tip in TIP_ANGLES_DEG:
+        replace(base, grasp=replace(base.grasp, tip_angle_deg=tip)).validate()

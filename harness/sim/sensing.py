@@ -65,9 +65,9 @@ def _model(kind: str, params: dict) -> ObjectModel:
 
 
 #: Preshape tip angles (deg from vertical) the grasps start from: the contact then lands, and
-#: rolls, on different parts of the pad, from the flat part's far end (-30) to the tip (40);
+#: rolls, on different parts of the pad, from the flat part's far end (-30) to the tip (30);
 #: 22.5 is the default grasp's.
-TIP_ANGLES_DEG = (-30.0, -15.0, 0.0, 22.5, 40.0)
+TIP_ANGLES_DEG = (-30.0, -15.0, 0.0, 22.5, 30.0)
 
 
 def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: TrialSpec | None = None,
