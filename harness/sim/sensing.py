@@ -141,31 +141,27 @@ def bias_table(samples: list[ContactSample], part: str = "distal", bin_mm: float
                min_samples: int = 10) -> tuple[tuple[float, float], ...]:
     """Median along-pad error (mm) per ``bin_mm`` of arc coordinate: the calibration's knots."""
     mine = [s for s in samples if s.part == part]
-    if not mine:
-        return ()
-    u = np.array([s.u for s in mine]) * 1000.0
-    along = np.array([s.along_m for s in mine]) * 1000.0
-    knots = []
-    for centre in np.arange(np.floor(u.min() / bin_mm) * bin_mm + bin_mm / 2, u.max() + bin_mm, bin_mm):
-        inside = np.abs(u - centre) <= bin_mm / 2
-        if inside.sum() >= min_samples:
-            knots.append((round(float(centre), 2), round(float(np.median(along[inside])), 3)))
-    return tuple(knots)
+    return _binned_medians([s.u for s in mine], [s.along_m * 1000.0 for s in mine], bin_mm, min_samples, 3)
 
 
 def stiffness_table(samples: list[ContactSample], part: str = "distal", bin_mm: float = 2.0,
                     min_samples: int = 5, min_depth_m: float = 3e-4) -> tuple[tuple[float, float], ...]:
     """Median pad stiffness (N/m: force over the engine's indentation) per bin of arc coordinate."""
     mine = [s for s in samples if s.part == part and s.depth_true_m > min_depth_m]
-    if not mine:
+    return _binned_medians([s.u_true for s in mine], [s.force_n / s.depth_true_m for s in mine], bin_mm,
+                           min_samples, -1)
+
+
+def _binned_medians(u_m, values, bin_mm: float, min_samples: int, digits: int) -> tuple[tuple[float, float], ...]:
+    """(bin centre in mm, median value) for every ``bin_mm`` bin of arc coordinate with enough samples."""
+    if not len(u_m):
         return ()
-    u = np.array([s.u_true for s in mine]) * 1000.0
-    k = np.array([s.force_n / s.depth_true_m for s in mine])
+    u, values = np.asarray(u_m) * 1000.0, np.asarray(values)
     knots = []
     for centre in np.arange(np.floor(u.min() / bin_mm) * bin_mm + bin_mm / 2, u.max() + bin_mm, bin_mm):
         inside = np.abs(u - centre) <= bin_mm / 2
         if inside.sum() >= min_samples:
-            knots.append((round(float(centre), 2), round(float(np.median(k[inside])), -1)))
+            knots.append((round(float(centre), 2), round(float(np.median(values[inside])), digits)))
     return tuple(knots)
 
 
