@@ -33,8 +33,9 @@ def _rates(fns: tuple[Callable[[], object], ...], n: int, repeats: int = 3) -> l
 def bench_tactile(frames: int = 2000) -> dict[str, float]:
     """Tactile reads and physics steps per second, on the cylinder held by the grasp:
     ``tactile_values_per_s`` the ray cast and contact model alone (six value matrices),
-    ``tactile_frames_per_s`` a whole ``Hand.read_tactile`` as a trial calls it (the values plus
-    each pad's centroid, force and kinematics), ``physics_steps_per_s`` one PyBullet step."""
+    ``tactile_frames_per_s`` a whole ``Hand.read_tactile`` as a trial calls it (the sim's wait for
+    the next frame, 1/30 s of physics, then the values plus each pad's centroid, force and
+    kinematics), ``physics_steps_per_s`` one PyBullet step."""
     from harness.grasp import run_grasp
     from harness.sim.hand import SimHand
 
@@ -56,8 +57,9 @@ def bench_tactile(frames: int = 2000) -> dict[str, float]:
 
 
 def bench_trial(seed: int = 1) -> dict[str, float]:
-    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored: wall time,
-    the real hand's time for the same motion, and their ratio."""
+    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored: wall and CPU
+    time, the simulated hand time (the joints at the hand's speed) and the controller model's,
+    and their ratios."""
     from harness.sim.hand import SimHand
     from harness.trial import run_trial
 
