@@ -53,8 +53,9 @@ class SimHand(Hand):
         self.placement: Placement | None = None
         self._hold: int | None = None
         self.substeps = 0
-        self._max_speed = 0.0
         self.world.reset_joints(HOME_DEG)
+        self._speed = float(self.world.joint_speeds().max())  # the fastest axis after the last substep
+        self._max_speed = self._speed
         self._setpoint = HOME_DEG.copy()
 
     @classmethod
@@ -139,7 +140,7 @@ class SimHand(Hand):
         self._setpoint = np.array(targets_deg, dtype=float)
         self._step(self.spec.sim.settle_substeps)
         extra = 0
-        while extra < MAX_SETTLE_SUBSTEPS and self.world.joint_speeds().max() > STILL_DEG_S:
+        while extra < MAX_SETTLE_SUBSTEPS and self._speed > STILL_DEG_S:
             self._step(1)
             extra += 1
 
@@ -173,5 +174,6 @@ class SimHand(Hand):
     def _step(self, n: int) -> None:
         for _ in range(n):
             self.world.step(1)
-            self._max_speed = max(self._max_speed, float(self.world.joint_speeds().max()))
+            self._speed = float(self.world.joint_speeds().max())
+            self._max_speed = max(self._max_speed, self._speed)
         self.substeps += n
