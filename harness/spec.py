@@ -94,8 +94,9 @@ class SimSpec:
     settle_substeps: int = 0
     contact_damping: float = 20.0
     #: Bullet's soft contact is a spring per contact point. A prism lying across the distal pad
-    #: touches each of its collision capsules (``urdf_model.TIP_SPHERES_Y``) at one point, so
-    #: each point gets the pad stiffness divided by their number.
+    #: touches each of its collision capsules (``urdf_model.TIP_SPHERES_Y``) at one point at
+    #: first, so a link starts with the pad stiffness divided by this; from then on the world
+    #: divides it by the points the link really has (``World.balance_contacts``).
     points_per_contact: int = 3
     friction: float = 1.0
     object_mass_kg: float = 0.2
@@ -213,13 +214,13 @@ class ManipulationSpec:
     max_steps: int = 3000
     joint_margin_deg: float = 1.0
     #: A contact this close to the outer edge of its pad's cells ends the direction: beyond,
-    #: the pad could no longer measure where it is well enough (one cell pitch). Half a cell
-    #: (the last row's centre, where the vertex fit still locates a contact) turned the
-    #: cylinder 52-53 deg instead of 32-33, but the far contacts then reach the flat part of
-    #: the pad, where the simulated estimate is 1-2 mm off, and the cylinder's reconstruction
-    #: error rose from 0.10-0.14 to 0.46-1.8 mm RMS (object-1: 1.09 mm); 2.5 mm gave 41 deg
-    #: and 0.24 mm. One cell keeps Table II's reconstruction.
-    edge_margin_m: float = 0.0034
+    #: the pad could no longer measure where it is well enough. Measured on Table II seeds 1-3
+    #: with the balanced pad stiffness (``World.balance_contacts``), true span and median
+    #: reconstruction RMS of the default method: one cell pitch (3.4 mm) 32-35 deg for the
+    #: cylinder and object-1; 2.5 mm 38-58 deg and 0.112 mm; half a cell (1.7 mm) 52-58 deg but
+    #: 0.214 mm, as the far contacts then reach the flat part of the pad, where the engine's
+    #: contact is spread over several manifold points (``harness.sim.sensing``).
+    edge_margin_m: float = 0.0025
     #: A finger whose force falls below this after a move is losing its contact (rolling off a
     #: corner or a flat's end): the direction ends before the contact is gone.
     contact_min_n: float = 0.8

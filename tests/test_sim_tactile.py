@@ -17,8 +17,9 @@ BOX_ALONG_MM, BOX_ACROSS_MM = 15.0, 30.0  # the box's face on the pad, and its d
 def _press_box(hand, depth_mm: float, settle: int = 240):
     """Finger 0 straight; a static 15 x 30 mm box (100 mm long) sunk ``depth_mm`` into its proximal pad.
 
-    The flat pads are softer than the tip (one to four contact points of a fifth of the pad
-    stiffness each, see ``SimSpec.points_per_contact``), hence the millimetres.
+    The world steps without ``World.balance_contacts`` here: the box's face meets the proximal
+    pad's box at two points of a third of the pad stiffness each (``SimSpec.points_per_contact``),
+    softer than the pad, hence the millimetres.
     """
     q = np.array([90.0, 0.0, 0.0, -90.0, 0.0, 0.0, 0.0])
     hand.world.reset_joints(q)
@@ -53,6 +54,23 @@ def test_a_flat_box_lights_the_cells_under_it_and_reports_the_contact_force(sim_
     assert reading.force_n == pytest.approx(engine, rel=0.20)
     others = [r for r in frame.pads if r.name != "finger0_proximal"]
     assert all(r.force_n == 0.0 for r in others)
+
+
+@pytest.mark.parametrize("depth_mm", [3.5, 4.5])
+def test_balanced_contacts_give_the_pad_its_stiffness_whatever_the_point_count(sim_hand, depth_mm):
+    """Bullet's soft contact is a spring per manifold point; the box's face makes two of them on
+    the proximal pad, the default share assumes three. Balanced every substep, force over the
+    engine's penetration is the pad's stiffness; unbalanced it is two thirds of it."""
+    _press_box(sim_hand, depth_mm, settle=0)
+    for _ in range(240):
+        sim_hand.world.step(1)
+        sim_hand.world.balance_contacts(sim_hand.object.body)
+    link = sim_hand.world.link_index[sdh2.FINGER0.urdf_proximal_link]
+    points = [c for c in pb.getContactPoints(sim_hand.world.hand, sim_hand.object.body,
+                                             physicsClientId=sim_hand.world.client) if c[3] == link]
+    assert len(points) != TrialSpec().sim.points_per_contact  # else the default share would pass
+    penetration = np.mean([-c[8] for c in points])
+    assert sum(c[9] for c in points) / penetration == pytest.approx(SensorSpec().stiffness_n_per_m, rel=0.05)
 
 
 def test_the_box_centroid_is_under_the_box_and_its_normal_is_the_pad_normal(sim_hand):

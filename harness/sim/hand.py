@@ -174,6 +174,8 @@ class SimHand(Hand):
     def _step(self, n: int) -> None:
         for _ in range(n):
             self.world.step(1)
+            if self.object is not None:
+                self.world.balance_contacts(self.object.body)
             self._speed = float(self.world.joint_speeds().max())
             self._max_speed = max(self._max_speed, self._speed)
         self.substeps += n

@@ -9,6 +9,14 @@ pose before each tactile frame. Rays are cast there: in the physics world PyBull
 every hand collider along a ray even when the filter mask excludes it (9 us a ray against 0.6
 us). Self-collision inside the hand is off, as the fingers never reach each other in the
 two-finger pose; the hand is collision group 1, the object group 2.
+
+Bullet's soft contact is a spring per manifold point, and a link's manifold holds anywhere from
+one to a dozen points against one object (three collision columns, up to four points each, more
+while a contact rolls along the flat part of the pad). With one stiffness per point the pad would
+be as many times stiffer as it has points. So after every substep ``balance_contacts`` gives each
+hand link touching the object the pad's stiffness (and damping) divided by its current number of
+penetrating points: the pad is one spring of ``SensorSpec.stiffness_n_per_m`` whatever the
+solver keeps (``harness.sim.sensing`` measures it).
 """
 
 from __future__ import annotations
@@ -55,6 +63,7 @@ class World:
         self.mimic_joint = self.joint_index[sdh2.MIMIC_JOINT]
         self.torques = np.array([sdh2.TORQUE_KNUCKLE, sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL,
                                  sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL, sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL])
+        self._points: dict[int, int] = {}  # hand link -> penetrating points its stiffness is shared by
         self._configure_hand()
         self.powered = True
 
@@ -62,10 +71,8 @@ class World:
     def _configure_hand(self) -> None:
         c = self.client
         for link in range(-1, pb.getNumJoints(self.hand, physicsClientId=c)):
-            pb.changeDynamics(self.hand, link, lateralFriction=self.sim.friction,
-                              contactStiffness=self.sensor.stiffness_n_per_m / self.sim.points_per_contact,
-                              contactDamping=self.sim.contact_damping / self.sim.points_per_contact,
-                              physicsClientId=c)
+            pb.changeDynamics(self.hand, link, lateralFriction=self.sim.friction, physicsClientId=c)
+            self._share_stiffness(link, self.sim.points_per_contact)
             pb.setCollisionFilterGroupMask(self.hand, link, HAND_GROUP, 0xFF, physicsClientId=c)
         # PyBullet ignores <mimic>: a gear constraint keeps finger_21 equal to the knuckle angle.
         gear = pb.createConstraint(self.hand, self.joint_index["sdh_knuckle_joint"], self.hand, self.mimic_joint,
@@ -103,9 +110,27 @@ class World:
             pb.setJointMotorControlArray(self.hand, self.axis_joints, pb.VELOCITY_CONTROL,
                                          forces=[0.0] * sdh2.N_AXES, physicsClientId=self.client)
 
+    def _share_stiffness(self, link: int, points: int) -> None:
+        """The pad's spring shared by ``points`` contact points of ``link``."""
+        pb.changeDynamics(self.hand, link, contactStiffness=self.sensor.stiffness_n_per_m / points,
+                          contactDamping=self.sim.contact_damping / points, physicsClientId=self.client)
+        self._points[link] = points
+
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
+
+    def balance_contacts(self, body: int) -> None:
+        """Share each hand link's stiffness among its penetrating points against ``body`` now.
+        Bullet stores a point's stiffness when it makes or renews the point, so the new share
+        acts from the next substep on; a link that lost its contact keeps its last share."""
+        counts: dict[int, int] = {}
+        for point in pb.getContactPoints(self.hand, body, physicsClientId=self.client):
+            if point[8] < 0.0:
+                counts[point[3]] = counts.get(point[3], 0) + 1
+        for link, points in counts.items():
+            if self._points.get(link) != points:
+                self._share_stiffness(link, points)
 
     def set_gravity(self, on: bool) -> None:
         pb.setGravity(0, 0, -self.sim.gravity if on else 0.0, physicsClientId=self.client)
