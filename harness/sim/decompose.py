@@ -37,6 +37,12 @@ def convex_pieces(points: np.ndarray) -> list[np.ndarray]:
     return [points[p] for p in pieces]
 
 
+def is_convex(points: np.ndarray) -> bool:
+    """Whether the CCW polygon ``points`` turns left (or goes straight) at every vertex."""
+    points = np.asarray(points, dtype=float)
+    return _is_convex(points, list(range(len(points))))
+
+
 def _join(a: list[int], b: list[int]) -> list[int] | None:
     """Merge two CCW index polygons along a shared edge (u, v) in a, (v, u) in b, if any."""
     edges_b = {(b[k], b[(k + 1) % len(b)]): k for k in range(len(b))}

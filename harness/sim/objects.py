@@ -3,10 +3,16 @@
 Two bodies stand for one object:
 
 * the **dynamic body**, a compound of convex prisms (exact convex pieces of the contour, see
-  ``decompose``), resampled to ``SimSpec.contour_points`` (48: the facets deviate from a 40 mm
+  ``decompose``), resampled to ``SimSpec.contour_points`` (the facets deviate from a 40 mm
   circle by under 0.1 mm, and narrow-phase cost grows with the vertex count). Bullet inflates
-  convex hulls by their collision margin, so each piece is shrunk by that margin first: the
-  surface that collides is the contour itself, with corners rounded by 1 mm.
+  convex hulls by their collision margin, so the contour is shrunk by that margin before it is
+  cut: the surface that collides is the contour itself, with convex corners rounded by 1 mm (a
+  piece shrunk on its own would lose its cut faces too, and a sliver of a piece would vanish).
+  Contour files hold 0.1 um, so a convex contour read from one has dents of that depth that
+  would cut it into dozens of slivers; ``SIMPLIFY_M`` smooths them away first. PyBullet's
+  ``createCollisionShapeArray`` takes at most 16 shapes, so a contour of more pieces is loaded
+  as a one-link URDF listing them all: the URDF importer builds the same compound without that
+  limit, and the object stays one rigid link (its contacts, filter and pose read as before).
 * the **ray proxy**, an exact triangle mesh of the prism (trimesh) in the world's separate ray
   client. Before a tactile frame it is put at the body's pose, and the rays hit it alone: ray
   casts against a mesh cost under 1 us, against a 256-vertex hull 20 us (``sim-notes.md``
@@ -29,15 +35,19 @@ import numpy as np
 import pybullet as pb
 import trimesh
 from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
 
 from harness import sdh2
 from harness.errors import ObjectError
 from harness.recognition.shapes import Contour, resample_closed
-from harness.sim.decompose import convex_pieces
+from harness.sim.decompose import convex_pieces, is_convex
 from harness.sim.world import OBJECT_GROUP, World
 
 HULL_MARGIN = 0.001
-MAX_PIECES = 16  # PyBullet's limit on shapes in one compound
+#: Deviation allowed (m) to drop a contour's dents before cutting it: ten times what a contour
+#: file holds, 1/90 of the facets' depth, so the surface moves by at most 1 um.
+SIMPLIFY_M = 1e-6
+ARRAY_PIECES = 16  # PyBullet's limit on shapes in one createCollisionShapeArray
 
 
 @dataclass(frozen=True)
@@ -96,20 +106,31 @@ def _prism_geometry(buf: bytes, n: int, height_mm: float, mass_kg: float, hull_p
     if height <= 4 * HULL_MARGIN:
         raise ObjectError(f"object height {height_mm:g} mm is too small to simulate")
     coarse = resample_closed(contour_m, min(hull_points, n))
-    pieces = []
-    for piece in convex_pieces(coarse):
-        shrunk = Polygon(piece).buffer(-HULL_MARGIN, join_style="mitre")
-        if shrunk.is_empty or shrunk.geom_type != "Polygon" or shrunk.area <= 0:
-            continue  # a sliver thinner than the margin: the margin of its neighbours covers it
-        pieces.append(np.array(shrunk.exterior.coords)[:-1])
+    pieces = _shrunk_pieces(coarse)
     if not pieces:
         raise ObjectError("object is too thin to simulate (thinner than 2 mm)")
-    if len(pieces) > MAX_PIECES:
-        raise ObjectError(f"contour needs {len(pieces)} convex pieces; the simulator takes at most {MAX_PIECES}")
     mesh = trimesh.creation.extrude_polygon(Polygon(contour_m), height)
     vertices = np.asarray(mesh.vertices) - [0.0, 0.0, height / 2]
     inertia, angle = _prism_inertia(contour_m, height, mass_kg)
     return PrismGeometry(contour_m, height, tuple(pieces), vertices, np.asarray(mesh.faces), inertia, angle)
+
+
+def _shrunk_pieces(coarse: np.ndarray) -> list[np.ndarray]:
+    """Convex pieces of the contour shrunk by ``HULL_MARGIN``: inflated by Bullet's margin
+    their union is the contour with convex corners rounded (a part thinner than twice the
+    margin is lost, as a neck thinner than that splits the shrunk contour in two)."""
+    shrunk = Polygon(coarse).buffer(-HULL_MARGIN, join_style="mitre")
+    pieces = []
+    for part in getattr(shrunk, "geoms", [shrunk]):
+        if part.is_empty or part.area <= 0:
+            continue
+        ring = np.array(part.exterior.coords)[:-1]
+        if is_convex(ring if part.exterior.is_ccw else ring[::-1]):
+            pieces.append(ring)  # as shapely gives it: a convex object keeps the hull it always had
+            continue
+        simple = orient(part.simplify(SIMPLIFY_M, preserve_topology=True), sign=1.0)
+        pieces.extend(convex_pieces(np.array(simple.exterior.coords)[:-1]))
+    return pieces
 
 
 def _prism_inertia(points: np.ndarray, height: float, mass: float) -> tuple[np.ndarray, float]:
@@ -139,13 +160,12 @@ class SimObject:
         self.world = world
         self.geometry = geometry
         c = world.client
-        collision = _collision_shape(c, [self._piece_vertices(p) for p in geometry.pieces])
         position, rotation = pose.to_world()
         # The body frame is the principal frame (object frame turned by principal_angle about its
         # z), so the inertia is diagonal in it; the collision vertices are given in that frame.
         self._principal = _rot_z(geometry.principal_angle)
-        self.body = pb.createMultiBody(mass_kg, collision, basePosition=position.tolist(),
-                                       baseOrientation=_quaternion(rotation @ self._principal), physicsClientId=c)
+        self.body = _dynamic_body(c, [self._piece_vertices(p) for p in geometry.pieces], mass_kg,
+                                  position, _quaternion(rotation @ self._principal))
         pb.changeDynamics(self.body, -1, lateralFriction=friction, localInertiaDiagonal=geometry.inertia_diagonal.tolist(),
                           linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         pb.setCollisionFilterGroupMask(self.body, -1, OBJECT_GROUP, 0xFF, physicsClientId=c)
@@ -200,22 +220,64 @@ class SimObject:
         pb.removeBody(self.proxy, physicsClientId=self.world.ray_client)
 
 
+def _dynamic_body(client: int, pieces: list[np.ndarray], mass_kg: float, position: np.ndarray,
+                  orientation: list[float]) -> int:
+    """A one-link multibody of the convex pieces, at rest at ``position``, ``orientation``.
+    Up to ``ARRAY_PIECES`` pieces it is built in memory; beyond, from a URDF (the only way to
+    more shapes in one link). Either way the caller sets its inertia, friction and filter."""
+    if len(pieces) <= ARRAY_PIECES:
+        collision = _collision_shape(client, pieces)
+        return pb.createMultiBody(mass_kg, collision, basePosition=position.tolist(), baseOrientation=orientation,
+                                  physicsClientId=client)
+    body = pb.loadURDF(str(_compound_urdf(pieces)), basePosition=position.tolist(), baseOrientation=orientation,
+                       useFixedBase=mass_kg == 0.0, physicsClientId=client)
+    if mass_kg > 0.0:  # the file's mass is a placeholder: the cache does not depend on the mass
+        pb.changeDynamics(body, -1, mass=mass_kg, physicsClientId=client)
+    return body
+
+
 def _collision_shape(client: int, pieces: list[np.ndarray]) -> int:
-    """One convex hull, or a compound of hulls. PyBullet builds a compound of meshes only from
-    files, so the pieces of a concave contour are written once as OBJ files to a cache folder."""
+    """One convex hull, or a compound of up to ``ARRAY_PIECES`` hulls. PyBullet builds a
+    compound of meshes only from files, so the pieces are written once as OBJ files."""
     if len(pieces) == 1:
         return pb.createCollisionShape(pb.GEOM_MESH, vertices=pieces[0].tolist(), physicsClientId=client)
+    names = _piece_files(pieces)
+    return pb.createCollisionShapeArray([pb.GEOM_MESH] * len(pieces), fileNames=[str(n) for n in names],
+                                        meshScales=[[1, 1, 1]] * len(pieces), physicsClientId=client)
+
+
+def _compound_urdf(pieces: list[np.ndarray]) -> Path:
+    """A URDF of one link whose collision shapes are the pieces' OBJ files (PyBullet reads
+    the URDF's mesh of each as its convex hull, as ``createCollisionShapeArray`` does). Its
+    link frame is its inertial frame, so the base pose is the body frame as for the array."""
+    names = _piece_files(pieces)
+    urdf = names[0].parent / "compound.urdf"
+    if not urdf.exists():
+        shapes = "".join(f'<collision><geometry><mesh filename="{n.name}"/></geometry></collision>' for n in names)
+        text = (f'<robot name="object"><link name="object"><inertial><mass value="1"/>'
+                f'<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>{shapes}</link></robot>\n')
+        _write_atomic(urdf, lambda partial: partial.write_text(text))
+    return urdf
+
+
+def _piece_files(pieces: list[np.ndarray]) -> list[Path]:
+    """The pieces' convex hulls as OBJ files in a cache folder named by their vertices."""
     digest = hashlib.sha256(b"".join(np.round(p, 9).tobytes() for p in pieces)).hexdigest()[:16]
     folder = Path(tempfile.gettempdir()) / "harness-meshes" / digest
     names = [folder / f"piece{k}.obj" for k in range(len(pieces))]
     if not all(name.exists() for name in names):
         folder.mkdir(parents=True, exist_ok=True)
         for name, piece in zip(names, pieces):
-            partial = name.with_suffix(f".{os.getpid()}.tmp")
-            trimesh.Trimesh(vertices=piece).convex_hull.export(partial, file_type="obj")
-            os.replace(partial, name)  # atomic, so parallel workers never read half a file
-    return pb.createCollisionShapeArray([pb.GEOM_MESH] * len(pieces), fileNames=[str(n) for n in names],
-                                        meshScales=[[1, 1, 1]] * len(pieces), physicsClientId=client)
+            _write_atomic(name, lambda partial, piece=piece: trimesh.Trimesh(vertices=piece).convex_hull.export(
+                partial, file_type="obj"))
+    return names
+
+
+def _write_atomic(path: Path, write) -> None:
+    """``write(partial)`` then rename: parallel workers never read half a file."""
+    partial = path.with_suffix(f".{os.getpid()}.tmp")
+    write(partial)
+    os.replace(partial, path)
 
 
 def _rot_z(angle: float) -> np.ndarray:
