@@ -50,7 +50,7 @@ class StepRecord:
 
     index: int
     direction: int
-    event: str  # "move", or "reverse:<friction|workspace|edge|circle|proximal|weak|spike>"
+    event: str  # "move", "reverse:<friction|workspace|edge|circle|proximal|weak|spike>", or "hold:edge" (Controller.into_edge_margin)
     q: np.ndarray  # measured angles (deg)
     q_cmd: np.ndarray  # commanded angles before the step (deg)
     frame: np.ndarray  # 486 uint16 texels, all pads
@@ -112,6 +112,11 @@ class TrialRecord:
     @property
     def cycles_completed(self) -> int:
         return len(self.reversals) // 2
+
+
+#: How far into its edge margin a direction may go on when the other way is blocked
+#: (``Controller.into_edge_margin``): half of it, the last row's centre at the default margin.
+EDGE_MARGIN_SHARE = 0.5
 
 
 class Stop(Exception):
@@ -238,6 +243,9 @@ class Controller:
             true_pose=_truth(hand), est_origin=self.tracker.origin.copy(), pad1=samples[0].pad, pad2=samples[1].pad,
         )
         target, reason = self.plan(contacts, q_cmd)
+        if target is None and self.stuck and "edge" in (reason, self.record.reversals[-1][1]):
+            target, reason = self.into_edge_margin(contacts, q_cmd, reason)
+            step.direction = self.direction
         if target is None:
             self.direction = -self.direction
             self.record.reversals.append((index, reason))
@@ -253,6 +261,26 @@ class Controller:
         self.record.steps.append(step)
         if self.on_step is not None:
             self.on_step(step)
+
+    def into_edge_margin(self, contacts: ContactPair, q_cmd: np.ndarray, reason: str) -> tuple[np.ndarray | None, str]:
+        """Both ways are blocked, one of them only by a pad edge: go that way into the last part
+        of ``edge_margin_m`` (down to ``EDGE_MARGIN_SHARE`` of it) rather than end the trial
+        stuck. The margin is a precision preference; the contact is still measured there. A
+        slipped grasp can leave one way at a pad edge and the other outside the friction cone or
+        a part of a step from a joint limit. When the edge was the last reversal's reason, that
+        reversal is taken back (its step becomes ``hold:edge``)."""
+        back = reason != "edge"  # the edge blocked the way we came from
+        if back:
+            self.direction = -self.direction
+        target, again = self.plan(contacts, q_cmd, EDGE_MARGIN_SHARE * self.m.edge_margin_m)
+        if target is None:
+            if back:
+                self.direction = -self.direction
+            return None, reason
+        if back:
+            self.record.reversals.pop()
+            self.record.steps[-1].event = "hold:edge"  # it moved nothing, and the direction did not end
+        return target, again
 
     def reestablish(self, index: int, contacts: ContactPair) -> tuple[TactileFrame, ContactPair]:
         """One finger lost its contact while the other still holds: close that finger until its
@@ -300,9 +328,11 @@ class Controller:
             return "spike"
         return ""
 
-    def plan(self, contacts: ContactPair, q_cmd: np.ndarray) -> tuple[np.ndarray | None, str]:
+    def plan(self, contacts: ContactPair, q_cmd: np.ndarray, edge_margin_m: float | None = None
+             ) -> tuple[np.ndarray | None, str]:
         """Lines 12-15: the next targets, or the reason to reverse."""
         m = self.m
+        margin = m.edge_margin_m if edge_margin_m is None else edge_margin_m
         reason = self.pad_warning(contacts)
         if reason:
             return None, reason
@@ -312,7 +342,7 @@ class Controller:
                 return None, "proximal"
             lo, hi = contact.pad.layout.u_range
             heading = self.heading(finger.index)
-            if (heading > 0 and contact.u > hi - m.edge_margin_m) or (heading < 0 and contact.u < lo + m.edge_margin_m):
+            if (heading > 0 and contact.u > hi - margin) or (heading < 0 and contact.u < lo + margin):
                 return None, "edge"
             local, local_normal = (a.ravel() for a in contact.pad.layout.surface(contact.u))
             _, distal = kinematics.finger_links_deg(finger, q_cmd)
@@ -394,6 +424,7 @@ def summary(record: TrialRecord) -> dict:
         "reversals": len(record.reversals),
         "reversal_reasons": _reasons(record),
         "regrasps": len(record.regrasps),
+        "edge_holds": sum(1 for s in record.steps if s.event == "hold:edge"),
         "alpha_min_deg": _deg(alpha.min()) if alpha.size else None,
         "alpha_max_deg": _deg(alpha.max()) if alpha.size else None,
         "alpha_error_rms_deg": None,

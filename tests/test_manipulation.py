@@ -184,3 +184,35 @@ def test_outside_the_friction_cone_only_the_step_back_towards_it_is_taken():
         target, reason = controller.plan(contacts, q)
         outcomes[direction] = "move" if target is not None else reason
     assert sorted(outcomes.values()) == ["friction", "move"]
+
+
+def test_when_the_other_way_is_blocked_a_direction_goes_on_into_its_edge_margin():
+    """Finger 0's contact on the last row, heading for the tip: past the edge margin, so ccw
+    ends, and cw leaves the friction cone. Right after cw ended, the hand goes on ccw into the
+    margin's last half instead of being stuck; with a margin whose half the contact is past
+    already, it stays stuck."""
+    from dataclasses import replace
+
+    from harness.trial import EDGE_MARGIN_SHARE, TREND_MOVES_MIN
+
+    q = np.array([90.0, -27.0, 50.0, -90.0, 0.0, -27.0, 50.0])
+    contacts = _uneven_contacts(q, 3.0, (12, 10))
+    hi = contacts.p1.pad.layout.u_range[1]
+    outcomes = []
+    for margin_mm in (2.5, 6.0):
+        spec = TrialSpec()
+        spec = replace(spec, manipulation=replace(spec.manipulation, edge_margin_m=margin_mm / 1000.0))
+        assert hi - contacts.p1.u < spec.manipulation.edge_margin_m
+        controller = Controller(None, spec, TrialRecord("x", "sim", 0, spec, ""))
+        controller.trend[0][CCW].extend([0.001] * TREND_MOVES_MIN)
+        assert controller.plan(contacts, q) == (None, "edge")
+        controller.direction = -CCW
+        assert controller.plan(contacts, q)[1] == "friction"
+        controller.direction = CCW
+        controller.record.reversals.append((0, "friction"))
+        controller.stuck = 1
+        target, reason = controller.into_edge_margin(contacts, q, "edge")
+        assert controller.direction == CCW and controller.record.reversals == [(0, "friction")]
+        outcomes.append((hi - contacts.p1.u > EDGE_MARGIN_SHARE * spec.manipulation.edge_margin_m,
+                         "move" if target is not None else reason))
+    assert outcomes == [(True, "move"), (False, "edge")]

@@ -50,7 +50,7 @@ class Column:
 COLUMNS: tuple[Column, ...] = (
     Column("step", "", "index of the step in the trial", "i", kind="int"),
     Column("direction", "", "+1 rolling counter-clockwise, -1 clockwise", "direction", kind="int"),
-    Column("event", "", "'move', or 'reverse:<reason>' when the step reversed instead", "event", kind="str"),
+    Column("event", "", "'move', 'reverse:<reason>' when the step reversed instead, 'hold:edge' when a reversal at a pad edge was taken back", "event", kind="str"),
     Column("hand", "s", "time on the hand's own clock when the step's frame was read", "hand_s"),
     Column("q", "deg", "measured joint angles, SDH axis order", "q", sdh2.AXIS_NAMES),
     Column("q_cmd", "deg", "commanded joint angles before the step", "q_cmd", sdh2.AXIS_NAMES),
