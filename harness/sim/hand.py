@@ -54,7 +54,7 @@ class SimHand(Hand):
         self._hold: int | None = None
         self.substeps = 0
         self.world.reset_joints(HOME_DEG)
-        self._speed = float(self.world.joint_speeds().max())  # the fastest axis after the last substep
+        self._speed = self.world.fastest_joint_deg_s()  # the fastest axis after the last substep
         self._max_speed = self._speed
         self._setpoint = HOME_DEG.copy()
 
@@ -176,6 +176,6 @@ class SimHand(Hand):
             self.world.step(1)
             if self.object is not None:
                 self.world.balance_contacts(self.object.body)
-            self._speed = float(self.world.joint_speeds().max())
+            self._speed = self.world.fastest_joint_deg_s()
             self._max_speed = max(self._max_speed, self._speed)
         self.substeps += n

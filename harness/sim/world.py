@@ -21,6 +21,7 @@ solver keeps (``harness.sim.sensing`` measures it).
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -139,10 +140,11 @@ class World:
         states = pb.getJointStates(self.hand, self.axis_joints, physicsClientId=self.client)
         return np.degrees([s[0] for s in states])
 
-    def joint_speeds(self) -> np.ndarray:
-        """Angular speeds of the seven axes (deg/s), as the joints turn now."""
+    def fastest_joint_deg_s(self) -> float:
+        """The angular speed of the fastest of the seven axes (deg/s), as the joints turn now.
+        Read after every substep, so plain Python: numpy's overhead was a tenth of a trial's time."""
         states = pb.getJointStates(self.hand, self.axis_joints, physicsClientId=self.client)
-        return np.degrees([abs(s[1]) for s in states])
+        return math.degrees(max(abs(s[1]) for s in states))
 
     def link_poses(self, links: list[int]) -> tuple[np.ndarray, np.ndarray]:
         """World rotation matrices (n, 3, 3) and origins (n, 3) of hand links (URDF frames)."""
