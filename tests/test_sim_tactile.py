@@ -128,3 +128,17 @@ def test_dead_cells_stay_dark_and_noise_follows_the_spec(spec):
 def _live_cells(values):
     """The live cells of all pads in ray order (the order of ``RayTactile.dead``)."""
     return np.concatenate([v[pad.live_mask] for v, pad in zip(values, PADS)])
+
+
+def test_a_fresh_contact_query_agrees_with_the_solver_on_a_box_at_rest(sim_hand):
+    """With nothing rolling there is nothing for the manifold to remember: the diagnostic truth
+    of ``harness.sim.sensing --fresh-truth`` and the solver's agree on a box pressed into a pad."""
+    from harness.kinematics import grasp_plane
+    from harness.sim.contact_truth import fresh_contacts, true_contacts
+
+    _press_box(sim_hand, 4.0)
+    solver, fresh = true_contacts(sim_hand), fresh_contacts(sim_hand)
+    assert set(solver) == set(fresh) == {(0, "proximal")}
+    # in the grasp plane: across the finger the two pick different points of the line contact
+    assert np.linalg.norm(grasp_plane(solver[0, "proximal"][0]) - grasp_plane(fresh[0, "proximal"][0])) < 5e-4
+    assert fresh[0, "proximal"][1] > 0.0

@@ -4,6 +4,10 @@ Only for scoring and calibrating the tactile estimate (``harness.sim.sensing``):
 estimates the object's pose or contour may read this. A finger's true contact is the
 force-weighted mean of the engine's contact points between the object and a pad's link,
 taken on the object's surface (``positionOnB``: the object is body B here), in the palm frame.
+
+``fresh_contacts`` asks the engine again instead (``getClosestPoints``: a new narrow-phase query
+that remembers nothing), its penetrating points weighted by depth: a diagnostic of how much of
+the pads' error on the flat part is the solver manifold's memory of where the contact was.
 """
 
 from __future__ import annotations
@@ -21,13 +25,32 @@ def true_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
         return {}
     world = hand.world
     points = [c for c in pb.getContactPoints(world.hand, hand.object.body, physicsClientId=world.client) if c[9] > 0.0]
+    return _weighted_per_pad(world, lambda link: [(c[6], c[9]) for c in points if c[3] == link])
+
+
+def fresh_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
+    """As ``true_contacts``, from a fresh contact query of each pad's link (weights: depth (m))."""
+    if hand.object is None:
+        return {}
+    world = hand.world
+
+    def query(link: int) -> list:
+        return [(c[6], -c[8]) for c in pb.getClosestPoints(world.hand, hand.object.body, 0.0, linkIndexA=link,
+                                                           physicsClientId=world.client) if c[8] < 0.0]
+
+    return _weighted_per_pad(world, query)
+
+
+def _weighted_per_pad(world, points_of) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
+    """The weighted mean point and the total weight of ``points_of(link)``, (point, weight)
+    pairs, for each pad link of fingers 0 and 2 that has any."""
     out = {}
     for finger in (sdh2.FINGER0, sdh2.FINGER2):
         for part, name in (("distal", finger.urdf_distal_link), ("proximal", finger.urdf_proximal_link)):
-            mine = [c for c in points if c[3] == world.link_index[name]]
+            mine = points_of(world.link_index[name])
             if not mine:
                 continue
-            force = np.array([c[9] for c in mine])
-            on_object = np.array([c[6] for c in mine])
-            out[finger.index, part] = ((force[:, None] * on_object).sum(axis=0) / force.sum(), float(force.sum()))
+            weight = np.array([w for _, w in mine])
+            on_object = np.array([p for p, _ in mine])
+            out[finger.index, part] = ((weight[:, None] * on_object).sum(axis=0) / weight.sum(), float(weight.sum()))
     return out

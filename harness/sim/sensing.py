@@ -24,7 +24,7 @@ from harness.errors import HarnessError
 from harness.grasp import run_grasp
 from harness.recognition.models import ObjectModel
 from harness.recognition.shapes import build_shape
-from harness.sim.contact_truth import true_contacts
+from harness.sim.contact_truth import fresh_contacts, true_contacts
 from harness.sim.hand import SimHand
 from harness.spec import TrialSpec
 from harness.trial import Controller, Stop, TrialRecord
@@ -71,8 +71,9 @@ TIP_ANGLES_DEG = (-30.0, -15.0, 0.0, 22.5, 30.0)
 
 
 def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: TrialSpec | None = None,
-            tip_angles_deg=TIP_ANGLES_DEG, min_force_n: float = 0.5) -> list[ContactSample]:
-    """Samples over the grasp and ``steps`` manipulation steps of each shape from each preshape."""
+            tip_angles_deg=TIP_ANGLES_DEG, min_force_n: float = 0.5, truth=true_contacts) -> list[ContactSample]:
+    """Samples over the grasp and ``steps`` manipulation steps of each shape from each preshape,
+    judged against ``truth`` (the solver's contact points, or ``fresh_contacts``)."""
     base = spec or TrialSpec()
     samples: list[ContactSample] = []
     for kind, params in shapes:
@@ -80,7 +81,7 @@ def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: Tri
         for tip in tip_angles_deg:
             spec = replace(base, grasp=replace(base.grasp, tip_angle_deg=float(tip))).validate()
             with SimHand(spec, seed=seed) as hand:
-                _watch(hand, model.name, samples, min_force_n)
+                _watch(hand, model.name, samples, min_force_n, truth)
                 try:
                     run_grasp(hand, model, spec)
                     hand.let_go()
@@ -92,21 +93,21 @@ def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: Tri
     return samples
 
 
-def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n: float) -> None:
+def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n: float, truth) -> None:
     """Compare every frame the hand reads with the engine's contacts at that instant."""
     read = hand.read_tactile
 
     def read_and_compare():
         frame = read()
-        truth = true_contacts(hand)
+        engine = truth(hand)
         pair = hand.contact_points(frame)
         for finger, contact in ((0, pair.p1), (2, pair.p2)):
             if contact is None or contact.pad.force_n < min_force_n:
                 continue
             layout = contact.pad.layout
-            if (finger, layout.part) not in truth:
+            if (finger, layout.part) not in engine:
                 continue
-            point = truth[finger, layout.part][0]
+            point = engine[finger, layout.part][0]
             error = contact.surface - kinematics.grasp_plane(point)
             pose = kinematics.pad_link_poses(hand.joint_angles())[layout.matrix_index]
             local = pose[:3, :3].T @ (point - pose[:3, 3])
@@ -176,12 +177,14 @@ def calibrate(shapes=CALIBRATION_SHAPES) -> dict[str, tuple[tuple[float, float],
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calibrate", action="store_true", help="measure the maps on the calibration shapes")
+    parser.add_argument("--fresh-truth", action="store_true",
+                        help="judge against a fresh contact query instead of the solver's points (a diagnostic)")
     args = parser.parse_args(argv)
     if args.calibrate:
         for key, knots in calibrate().items():
             print(f"{key} = {knots}")
         return
-    for key, value in figures(collect()).items():
+    for key, value in figures(collect(truth=fresh_contacts if args.fresh_truth else true_contacts)).items():
         print(f"{key:34s} {value}")
 
 
