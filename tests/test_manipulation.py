@@ -11,7 +11,8 @@ from harness.errors import ObjectError
 from harness.grasp import run_grasp
 from harness.recognition.models import model_from_spec
 from harness.recognition.shapes import build_shape
-from harness.sim.placement import MAX_LOPSIDED_DEG, RETRY_TURNS_DEG, opening_mm, plan_placement, plan_presented
+from harness.sim.placement import (MAX_CRADLE_PHI_DEG, MAX_LOPSIDED_DEG, RETRY_TURNS_DEG, cradle_phi_deg, opening_mm,
+                                   plan_placement, plan_presented)
 from harness.spec import PlacementSpec, TrialSpec
 from harness.trial import CCW, Controller, TrialRecord
 
@@ -56,6 +57,31 @@ def test_the_grasp_closes_fast_until_a_pad_touches_then_by_delta_theta(spec):
     assert steps[0] == pytest.approx(fast) and steps[-1] in (pytest.approx(fine), 0.0)
     assert np.count_nonzero(np.isclose(steps, fast)) > 10  # most of the long way from wide open
     assert set(np.round(steps, 6)) <= {0.0, fine, fast}
+
+
+def test_a_cradle_is_as_steep_as_its_contacts_are_uneven():
+    gamma = np.radians(PlacementSpec().cradle_deg)
+    d0, d2 = np.array([-np.cos(gamma), -np.sin(gamma)]), np.array([np.cos(gamma), -np.sin(gamma)])
+    level = cradle_phi_deg(np.array([-0.04, 0.0]), np.array([0.04, 0.0]), d0, d2)
+    assert level == pytest.approx(PlacementSpec().cradle_deg)
+    uneven = cradle_phi_deg(np.array([-0.04, -0.02]), np.array([0.04, 0.0]), d0, d2)
+    assert uneven == pytest.approx(PlacementSpec().cradle_deg + np.degrees(np.arctan2(0.02, 0.08)))
+
+
+def test_an_uneven_contour_is_turned_until_the_fingertips_would_hold_it():
+    """A public-mesh section presented at seed 2's 12.8 deg: its cradle points sit at different
+    heights (32 deg off the line between them) and it fell after the let-go; the experimenter
+    turns it until both contacts are within MAX_CRADLE_PHI_DEG."""
+    from pathlib import Path
+
+    from harness.recognition.contour_file import model_from_file
+
+    model = model_from_file(Path(__file__).resolve().parents[1] / "objects_db" / "zoo" / "contours" / "mesh-651.csv")
+    points, theta = model.contour.points / 1000.0, np.radians(12.79)
+    with pytest.raises(ObjectError, match="would not hold"):
+        plan_placement(points, theta, _preshape(TrialSpec()), PlacementSpec())
+    placement = plan_presented(points, theta, _preshape(TrialSpec()), PlacementSpec())
+    assert placement.pose.theta != theta
 
 
 def test_too_large_says_the_object_width_and_the_hands_range():

@@ -68,6 +68,10 @@ def plan_placement(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, 
     d0 = np.array([-np.cos(gamma), -np.sin(gamma)])  # outward normal where finger 0 touches
     d2 = np.array([np.cos(gamma), -np.sin(gamma)])
     s0, s2 = pts[np.argmax(pts @ d0)], pts[np.argmax(pts @ d2)]
+    steepest = cradle_phi_deg(s0, s2, d0, d2)
+    if steepest > MAX_CRADLE_PHI_DEG:
+        raise ObjectError(f"at this orientation the fingertips would not hold the object: a contact {steepest:.0f} deg "
+                          f"off the line between them (at most {MAX_CRADLE_PHI_DEG:.0f})")
     circles = []
     for finger, s, d in ((sdh2.FINGER0, s0, d0), (sdh2.FINGER2, s2, d2)):
         phi2 = np.radians(angles_deg[finger.proximal_axis] + angles_deg[finger.distal_axis])
@@ -99,6 +103,21 @@ def plan_placement(contour_m: np.ndarray, theta: float, angles_deg: np.ndarray, 
     pose = PlanarPose(float(x[0]), float(x[1]), float(theta))
     _check_clearance(pose, contour_m, touch)
     return Placement(pose, touch)
+
+
+#: The larger angle (deg) between a planned contact's normal and the line to the other contact
+#: that the experimenter lets go with. A lopsided cradle (an uneven contour whose two cradle points
+#: sit at different heights) leaves one contact near the edge of its friction cone: public-mesh
+#: sections planned at 30.6-34.9 deg fell within 40 steps of being let go (at 6-9 deg they were
+#: held), so the object is turned until both contacts are within this, as a person would.
+MAX_CRADLE_PHI_DEG = 25.0
+
+
+def cradle_phi_deg(s0: np.ndarray, s2: np.ndarray, d0: np.ndarray, d2: np.ndarray) -> float:
+    """The larger friction angle of a planned cradle: contacts ``s0``, ``s2`` with outward
+    normals ``d0``, ``d2`` (the pads push along -d)."""
+    seg = (s2 - s0) / np.linalg.norm(s2 - s0)
+    return float(np.degrees(max(np.arccos(np.clip(-d0 @ seg, -1.0, 1.0)), np.arccos(np.clip(d2 @ seg, -1.0, 1.0)))))
 
 
 #: The two fingers' proximal angles at first contact may differ by this much (deg). An uneven
