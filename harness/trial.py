@@ -50,7 +50,9 @@ class StepRecord:
 
     index: int
     direction: int
-    event: str  # "move", "reverse:<friction|workspace|edge|circle|proximal|weak|spike>", or "hold:edge" (Controller.into_edge_margin)
+    #: "move", "reverse:<friction|workspace|edge|circle|proximal|weak|spike>", or "hold:edge"
+    #: (a reversal at a pad edge taken back, ``Controller.into_edge_margin``)
+    event: str
     q: np.ndarray  # measured angles (deg)
     q_cmd: np.ndarray  # commanded angles before the step (deg)
     frame: np.ndarray  # 486 uint16 texels, all pads

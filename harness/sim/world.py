@@ -142,7 +142,8 @@ class World:
 
     def fastest_joint_deg_s(self) -> float:
         """The angular speed of the fastest of the seven axes (deg/s), as the joints turn now.
-        Read after every substep, so plain Python: numpy's overhead was a tenth of a trial's time."""
+        Read after every substep, so plain Python: numpy's overhead on seven numbers was a few percent
+        of a trial."""
         states = pb.getJointStates(self.hand, self.axis_joints, physicsClientId=self.client)
         return math.degrees(max(abs(s[1]) for s in states))
 
