@@ -13,7 +13,7 @@ import sys
 
 import click
 
-from harness import __version__, exit_codes
+from harness import __version__, exit_codes, interrupt
 from harness.commands.bench import bench
 from harness.commands.models import enroll, forget, objects_command, recognize
 from harness.commands.records import show, trials_command
@@ -85,6 +85,13 @@ def main(argv: list[str] | None = None) -> int:
         click.echo(f"harness: error: {exc.format_message()}", err=True)
         return exc.exit_code
     except (click.exceptions.Abort, KeyboardInterrupt):
+        click.echo("harness: interrupted", err=True)
+        return exit_codes.INTERRUPTED
+    except Exception:
+        # A library swallowed the KeyboardInterrupt and failed after it (trimesh's optional
+        # imports catch BaseException, then its annotations meet the placeholder): still Ctrl-C.
+        if not interrupt.pressed():
+            raise
         click.echo("harness: interrupted", err=True)
         return exit_codes.INTERRUPTED
     return status if isinstance(status, int) else 0

@@ -12,7 +12,11 @@ def run() -> None:
     interrupt.install()
     try:
         from harness.cli import main
-    except KeyboardInterrupt:
+    except BaseException as exc:
+        # trimesh's optional imports catch BaseException, so a press there can surface as
+        # another error a moment later; the handler remembers the press (``interrupt.pressed``)
+        if not (isinstance(exc, KeyboardInterrupt) or interrupt.pressed()):
+            raise
         print("harness: interrupted", file=sys.stderr)
         _exit_interrupted()
     status = main(sys.argv[1:])

@@ -34,3 +34,20 @@ def test_ctrl_c_exits_130_without_a_traceback(tmp_path, delay_s, ignored):
         statuses = [r[0] for r in conn.execute("select status from trials")]
         conn.close()
         assert set(statuses) <= {"aborted"}
+
+
+def test_an_error_after_a_swallowed_ctrl_c_is_still_an_interruption(monkeypatch):
+    """trimesh's optional imports catch BaseException: a press landing there comes back as a
+    TypeError a moment later (``ExceptionWrapper | None``). After a press that is exit 130; without
+    one the error is not hidden."""
+    from harness import cli, exit_codes, interrupt
+
+    def fails(**_):
+        raise TypeError("unsupported operand type(s) for |: 'ExceptionWrapper' and 'NoneType'")
+
+    monkeypatch.setattr(cli.cli, "main", fails)
+    monkeypatch.setattr(interrupt, "_pressed", True)
+    assert cli.main(["trials"]) == exit_codes.INTERRUPTED
+    monkeypatch.setattr(interrupt, "_pressed", False)
+    with pytest.raises(TypeError):
+        cli.main(["trials"])
