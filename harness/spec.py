@@ -219,7 +219,8 @@ class ManipulationSpec:
     #: reconstruction RMS of the default method: one cell pitch (3.4 mm) 32-35 deg for the
     #: cylinder and object-1; 2.5 mm 38-58 deg and 0.112 mm; half a cell (1.7 mm) 52-58 deg but
     #: 0.214 mm, as the far contacts then reach the flat part of the pad, where the engine's
-    #: contact is spread over several manifold points (``harness.sim.sensing``).
+    #: contact is spread over several manifold points (``harness.sim.sensing``). Checked beyond
+    #: Table II on the zoo and on issue 10's sizes and boxes (README, "Measured").
     edge_margin_m: float = 0.0025
     #: A finger whose force falls below this after a move is losing its contact (rolling off a
     #: corner or a flat's end): the direction ends before the contact is gone.
