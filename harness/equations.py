@@ -73,7 +73,40 @@ def friction_angle(normal: np.ndarray, towards: np.ndarray) -> float:
     return float(np.arccos(np.clip(n @ t, -1.0, 1.0)))
 
 
-def within_friction_cone(n1: np.ndarray, n2: np.ndarray, q1: np.ndarray, q2: np.ndarray, mu: float) -> bool:
-    """The friction check of Algorithm 1: phi < atan(mu) at both contacts."""
+def within_friction_cone(n1: np.ndarray, n2: np.ndarray, q1: np.ndarray, q2: np.ndarray, mu: float,
+                         squeeze_n: float = 1.0, weight_n: float = 0.0) -> bool:
+    """The friction check of Algorithm 1: phi < atan(mu) at both contacts, phi the angle between
+    each normal and the segment to the other contact (the paper's check, ``weight_n`` = 0) or,
+    when larger, that of the contact force loaded with half the weight (``loaded_friction_angles``)."""
     limit = np.arctan(mu)
-    return friction_angle(n1, q2 - q1) < limit and friction_angle(n2, q1 - q2) < limit
+    phi1, phi2 = worst_friction_angles(n1, n2, q1, q2, squeeze_n, weight_n)
+    return phi1 < limit and phi2 < limit
+
+
+def worst_friction_angles(n1: np.ndarray, n2: np.ndarray, q1: np.ndarray, q2: np.ndarray,
+                          squeeze_n: float, weight_n: float) -> tuple[float, float]:
+    """Each contact's friction angle without the weight or with half of it, whichever is larger.
+    Which share of the weight a contact carries depends on where the centre of mass is, which the
+    hand does not know: the upper contact's relief is not counted on. (Counting it let the
+    Table II ellipse at seed 4 turn on to the workspace limit, where it slid down onto the
+    proximal pads.)"""
+    bare = loaded_friction_angles(n1, n2, q1, q2, squeeze_n, 0.0)
+    loaded = loaded_friction_angles(n1, n2, q1, q2, squeeze_n, weight_n)
+    return max(bare[0], loaded[0]), max(bare[1], loaded[1])
+
+
+#: Up in the grasp plane (z up: the palm faces up, as in the paper and the simulation).
+UP = np.array([0.0, 1.0])
+
+
+def loaded_friction_angles(n1: np.ndarray, n2: np.ndarray, q1: np.ndarray, q2: np.ndarray,
+                           squeeze_n: float, weight_n: float) -> tuple[float, float]:
+    """Each contact's friction angle when the two contacts squeeze the object with ``squeeze_n``
+    along the segment between them and also carry its weight, half each: the force finger 1
+    exerts is squeeze * e12 + weight / 2 * up, finger 2's squeeze * e21 + weight / 2 * up. The
+    paper's check is the weightless case. A two-finger grasp whose contacts sit at different
+    heights needs more friction at the lower one than the segment shows: at 3 N of squeeze a
+    2 N object adds up to 18 deg there (and the upper contact needs as much less)."""
+    e12 = (q2 - q1) / np.linalg.norm(q2 - q1)
+    lift = 0.5 * weight_n * UP
+    return (friction_angle(n1, squeeze_n * e12 + lift), friction_angle(n2, -squeeze_n * e12 + lift))

@@ -210,6 +210,11 @@ class ManipulationSpec:
     force_min_n: float = 2.4
     force_max_n: float = 4.5
     mu: float = 0.65
+    #: The object's weight (N) the friction check loads the contacts with, half each
+    #: (``equations.loaded_friction_angles``); 0 is the paper's check. The default is the
+    #: simulated objects' (0.2 kg, ``SimSpec.object_mass_kg``): the experimenter knows what the
+    #: object weighs, as the controller knows mu. On the real hand set the object's, or a bound.
+    weight_n: float = 1.96
     cycles: int = 3
     max_steps: int = 3000
     joint_margin_deg: float = 1.0
@@ -235,7 +240,7 @@ class ManipulationSpec:
 
     def validate(self) -> None:
         _positive(self, "delta_alpha_deg", "delta_alpha_min_deg", "delta_alpha_max_deg", "rho_mm", "force_min_n", "force_max_n", "mu", "cycles", "max_steps")
-        _non_negative(self, "joint_margin_deg", "edge_margin_m", "contact_min_n", "max_regrasps", "step_arc_mm")
+        _non_negative(self, "joint_margin_deg", "edge_margin_m", "contact_min_n", "max_regrasps", "step_arc_mm", "weight_n")
         if self.delta_alpha_min_deg > self.delta_alpha_max_deg:
             raise ConfigError("manipulation.delta_alpha_min_deg must not exceed delta_alpha_max_deg")
         _positive(self, "force_spike_n", "regrasp_steps")

@@ -120,6 +120,14 @@ class TrialRecord:
 #: (``Controller.into_edge_margin``): half of it, the last row's centre at the default margin.
 EDGE_MARGIN_SHARE = 0.5
 
+#: ``Controller.plan``'s reason for a step the paper's friction check allows but the loaded
+#: check (the object's weight, ``manipulation.weight_n``) does not. The loaded check judges a
+#: trend, the lower contact's friction angle rising as the object turns, and at high tactile
+#: noise one frame's contact can jump a cell (a dead cell under it) and the angle 15 deg with it:
+#: so a direction ends on the second such step in a row (``Controller.weigh``), not the first.
+WEIGHT_WARNING = "weight"
+WEIGHT_STRIKES = 2
+
 
 class Stop(Exception):
     """Raised inside the loop to end a trial with a status ('dropped', 'aborted')."""
@@ -197,6 +205,7 @@ class Controller:
         self.previous: tuple[ContactSample, ContactSample] | None = None
         self.tracker: PoseTracker | None = None
         self.stuck = 0
+        self.weight_strikes = 0  # steps in a row the loaded friction check failed (``weigh``)
         # per finger, per direction: the contact's recent displacements on its pad
         self.trend = {f: {CCW: deque(maxlen=TREND_MOVES), CW: deque(maxlen=TREND_MOVES)} for f in (0, 2)}
 
@@ -244,7 +253,7 @@ class Controller:
             force=contacts.force_n, f1=contacts.p1.force_n, f2=contacts.p2.force_n, hand_s=hand.time_s(),
             true_pose=_truth(hand), est_origin=self.tracker.origin.copy(), pad1=samples[0].pad, pad2=samples[1].pad,
         )
-        target, reason = self.plan(contacts, q_cmd)
+        target, reason = self.weigh(*self.plan(contacts, q_cmd))
         if target is None and self.stuck and "edge" in (reason, self.record.reversals[-1][1]):
             target, reason = self.into_edge_margin(contacts, q_cmd, reason)
             step.direction = self.direction
@@ -263,6 +272,18 @@ class Controller:
         self.record.steps.append(step)
         if self.on_step is not None:
             self.on_step(step)
+
+    def weigh(self, target: np.ndarray | None, reason: str) -> tuple[np.ndarray | None, str]:
+        """The step ``plan`` proposes, with the loaded friction check's warning counted: the
+        ``WEIGHT_STRIKES``-th warning in a row ends the direction (reason ``friction``)."""
+        if reason != WEIGHT_WARNING:
+            self.weight_strikes = 0
+            return target, reason
+        self.weight_strikes += 1
+        if self.weight_strikes >= WEIGHT_STRIKES:
+            self.weight_strikes = 0
+            return None, "friction"
+        return target, ""
 
     def into_edge_margin(self, contacts: ContactPair, q_cmd: np.ndarray, reason: str) -> tuple[np.ndarray | None, str]:
         """Both ways are blocked, one of them only by a pad edge: go that way into the last part
@@ -366,11 +387,14 @@ class Controller:
             _, distal = kinematics.finger_links(finger, *solution)
             normals.append(distal.rotate(local_normal))
         if not eq.within_friction_cone(normals[0], normals[1], nxt[0], nxt[1], m.mu) \
-                and not self.back_into_cone(placed, q_cmd, normals, nxt):
+                and not self.back_into_cone(placed, q_cmd, normals, nxt, contacts.force_n, 0.0):
             return None, "friction"
+        if not eq.within_friction_cone(normals[0], normals[1], nxt[0], nxt[1], m.mu, contacts.force_n, m.weight_n) \
+                and not self.back_into_cone(placed, q_cmd, normals, nxt, contacts.force_n, m.weight_n):
+            return target, WEIGHT_WARNING
         return target, ""
 
-    def back_into_cone(self, placed, q_cmd: np.ndarray, normals, nxt) -> bool:
+    def back_into_cone(self, placed, q_cmd: np.ndarray, normals, nxt, squeeze_n: float, weight_n: float) -> bool:
         """A step outside the friction cone is still taken when the contacts are outside it
         already and the step brings them back towards it (the larger phi shrinks): after a slip
         has turned the object on the pads, both directions can start outside the cone, and the
@@ -379,13 +403,12 @@ class Controller:
         now = [kinematics.finger_links_deg(finger, q_cmd)[1].rotate(local_normal)
                for finger, _, local_normal, _ in placed]
         here = (placed[0][3], placed[1][3])
-        return _larger_phi(normals, nxt) < _larger_phi(now, here)
+        return _larger_phi(normals, nxt, squeeze_n, weight_n) < _larger_phi(now, here, squeeze_n, weight_n)
 
 
-def _larger_phi(normals, points) -> float:
-    """The larger of the two contacts' friction angles phi (rad)."""
-    seg = points[1] - points[0]
-    return max(eq.friction_angle(normals[0], seg), eq.friction_angle(normals[1], -seg))
+def _larger_phi(normals, points, squeeze_n: float, weight_n: float) -> float:
+    """The larger of the two contacts' friction angles phi (rad), loaded as the check loads them."""
+    return max(eq.worst_friction_angles(normals[0], normals[1], points[0], points[1], squeeze_n, weight_n))
 
 
 def step_angle(m: ManipulationSpec, d: float) -> float:

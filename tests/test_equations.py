@@ -55,3 +55,19 @@ def test_friction_cone():
     n2 = np.array([-1.0, 0.0])
     assert eq.within_friction_cone(tilted, n2, P1, P2, mu=1.0)  # 40 < 45 deg
     assert not eq.within_friction_cone(tilted, n2, P1, P2, mu=0.7)  # 40 > 35 deg
+
+
+def test_the_weight_loads_the_lower_contact():
+    """Normals facing each other, the segment 20 deg up from finger 1's contact, 3 N of squeeze
+    and a 2 N object: finger 1 pushes 3 (cos 20, sin 20) + (0, 1) N, 35.7 deg off its normal;
+    finger 2 -3 (cos 20, sin 20) + (0, 1) N, 0.5 deg. Weightless, both are 20 deg."""
+    up20 = P1 + 0.06 * np.array([np.cos(np.radians(20)), np.sin(np.radians(20))])
+    n1, n2 = np.array([1.0, 0.0]), np.array([-1.0, 0.0])
+    lower, upper = np.degrees(eq.loaded_friction_angles(n1, n2, P1, up20, 3.0, 2.0))
+    assert lower == pytest.approx(35.70, abs=0.01) and upper == pytest.approx(0.53, abs=0.01)
+    assert np.degrees(eq.loaded_friction_angles(n1, n2, P1, up20, 3.0, 0.0)) == pytest.approx([20.0, 20.0])
+    assert eq.within_friction_cone(n1, n2, P1, up20, mu=0.65)  # 20 < 33 deg: the paper's check passes
+    assert not eq.within_friction_cone(n1, n2, P1, up20, mu=0.65, squeeze_n=3.0, weight_n=2.0)
+    assert eq.within_friction_cone(n1, n2, P1, up20, mu=0.65, squeeze_n=9.0, weight_n=2.0)  # a firmer grip holds it
+    # the upper contact's relief is not counted on: it keeps the weightless 20 deg
+    assert np.degrees(eq.worst_friction_angles(n1, n2, P1, up20, 3.0, 2.0)) == pytest.approx([35.70, 20.0], abs=0.01)

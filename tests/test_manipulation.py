@@ -212,6 +212,35 @@ def test_outside_the_friction_cone_only_the_step_back_towards_it_is_taken():
     assert sorted(outcomes.values()) == ["friction", "move"]
 
 
+def test_the_objects_weight_ends_a_direction_the_weightless_check_lets_through():
+    """Contacts on rows 5 and 7 of the two pads: both ways pass the paper's (weightless) check,
+    and with the simulated objects' 1.96 N the way that lowers one contact further warns (mesh
+    sections fell there: their contacts 15-24 deg apart in height, the lower one slipping). The
+    second warning in a row ends the direction; a clean step between two warnings does not."""
+    from dataclasses import replace
+
+    from harness.trial import WEIGHT_WARNING
+
+    q = np.array([90.0, -27.0, 50.0, -90.0, 0.0, -27.0, 50.0])
+    contacts = _uneven_contacts(q, 3.0, (5, 7))
+    outcomes = {}
+    for weight in (0.0, 1.96):
+        spec = TrialSpec()
+        spec = replace(spec, manipulation=replace(spec.manipulation, weight_n=weight))
+        for direction in (CCW, -CCW):
+            controller = Controller(None, spec, TrialRecord("x", "sim", 0, spec, ""))
+            controller.direction = direction
+            target, reason = controller.plan(contacts, q)
+            assert target is not None
+            outcomes[weight, direction] = reason or "move"
+    assert [outcomes[0.0, d] for d in (CCW, -CCW)] == ["move", "move"]
+    assert [outcomes[1.96, d] for d in (CCW, -CCW)] == [WEIGHT_WARNING, "move"]
+    controller = Controller(None, spec, TrialRecord("x", "sim", 0, spec, ""))
+    step = np.zeros(7)
+    verdicts = [controller.weigh(step, r)[1] for r in (WEIGHT_WARNING, "", WEIGHT_WARNING, WEIGHT_WARNING)]
+    assert verdicts == ["", "", "", "friction"]
+
+
 def test_when_the_other_way_is_blocked_a_direction_goes_on_into_its_edge_margin():
     """Finger 0's contact on the last row, heading for the tip: past the edge margin, so ccw
     ends, and cw leaves the friction cone. Right after cw ended, the hand goes on ccw into the

@@ -156,3 +156,21 @@ def test_correlated_grasps_count_less_than_independent_ones(catalogue):
     evidence = log_odds(one) + prior  # the likelihood ratio of one grasp
     assert log_odds(independent.probabilities) + prior == pytest.approx(2 * evidence, rel=1e-6)
     assert log_odds(same.probabilities) + prior == pytest.approx(evidence, rel=1e-6)
+
+
+def test_a_model_the_filter_dropped_in_one_grasp_is_placed_there_by_a_second_look(catalogue):
+    """Grasp 2's evidence without the ellipse (as when the fast filter drops the right model):
+    the second look places it from grasp 2's own points, as well as the full search did, and the
+    fused posterior is that of the two full grasps; evidence kept without its source cannot."""
+    models, index = catalogue
+    _, first = _posterior(index, models["ellipse"], seed=1, noise=0.3)
+    _, second = _posterior(index, models["ellipse"], seed=2, noise=0.3, spans=((60, 35), (240, 35)), turn=-40.0)
+    dropped = dataclasses.replace(second, placements={n: p for n, p in second.placements.items() if n != "ellipse"})
+    looked = probabilistic.second_look([first, dropped], index, SPEC)
+    assert looked[1].placements["ellipse"].log_likelihood == pytest.approx(second.placements["ellipse"].log_likelihood,
+                                                                           abs=0.05)
+    fused = probabilistic.decide([first, dropped], index, SPEC)
+    assert fused.probabilities["ellipse"] == pytest.approx(probabilistic.decide([first, second], index, SPEC)
+                                                           .probabilities["ellipse"], abs=0.01)
+    blind = dataclasses.replace(dropped, source=None)
+    assert "ellipse" not in probabilistic.second_look([first, blind], index, SPEC)[1].placements

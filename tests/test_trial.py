@@ -39,7 +39,8 @@ def _commanded_distance(q_deg, contacts):
 
 @pytest.mark.parametrize("force, change_mm", [(1.2, -1.0), (3.0, 0.0), (6.0, +1.0)])
 def test_a_weak_grasp_closes_and_a_strong_one_opens_by_rho(force, change_mm):
-    spec = TrialSpec()
+    # weightless: 1.2 N of squeeze cannot carry a 2 N object, and the friction check would say so
+    spec = _short(TrialSpec(), weight_n=0.0)
     controller = Controller(hand=None, spec=spec, record=TrialRecord("x", "test", 0, spec, ""))
     contacts = _contacts(PRESHAPE, force)
     target, reason = controller.plan(contacts, PRESHAPE)

@@ -17,7 +17,7 @@ tempering that keeps the posterior calibrated instead of certain; it is measured
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.special import gammaln
@@ -58,19 +58,34 @@ def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> float:
 
 
 def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
-                    spec: MatchSpec, normals: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Placement]:
+                    spec: MatchSpec, normals: tuple[np.ndarray, np.ndarray] | None = None,
+                    only: frozenset[str] | None = None) -> dict[str, Placement]:
     """Per model name, its highest-likelihood placement among the invariant index's candidates.
     ``normals``: the measured outward normals of curve1 and curve2 (``normals.object_normals``);
-    each point's normal, against the model's where the point lands, is evidence too."""
+    each point's normal, against the model's where the point lands, is evidence too.
+
+    ``only``: a second look at these models alone (``probabilistic.decide``), with the filter's
+    tolerances ``SECOND_LOOK_WIDEN`` times wider and no shortlist cap: a model that another grasp
+    of the object placed well deserves its best placement here too, not the penalty for one the
+    filter dropped (on the zoo the filter missed the right model in 20 of 249 grasps, 15 of them
+    grasps of 9-19 points, whose extremes are the least sure)."""
     if not index.contours:
         return {}
     sigma = np.concatenate(scales)
-    hits = _invariant_hits(sig, index, _filter_spec(spec, sigma))
+    filter_spec = _filter_spec(spec, sigma)
+    if only is not None:
+        filter_spec = _widened(filter_spec, SECOND_LOOK_WIDEN)
+    hits = _invariant_hits(sig, index, filter_spec)
+    shortlist_spec = _wide(spec)
+    if only is not None:
+        rows = np.flatnonzero([name in only for name in index.names])
+        hits = hits[np.isin(hits[:, 1].astype(int), rows)] if len(hits) else hits
+        shortlist_spec = replace(shortlist_spec, shortlist_models=max(len(only), 1), shortlist_margin_mm=np.inf)
     points = np.vstack([sig.curve1, sig.curve2])
     measured = None if normals is None else np.vstack(normals)
     n1 = len(sig.curve1)
     best: dict[str, Placement] = {}
-    for row, i, j in _shortlist(hits, _wide(spec), index.names):
+    for row, i, j in _shortlist(hits, shortlist_spec, index.names):
         contour = index.contours[row]
         start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
         rotation, translation, dist, tangent = _robust_icp(points, sigma, contour, index._trees[row], *start, spec)
@@ -98,16 +113,20 @@ def _normal_angles(measured: np.ndarray, tangent: np.ndarray, rotation: float) -
     return np.degrees(np.arctan2(cross, np.sum(turned * model, axis=1)))
 
 
+#: How much wider the filter looks in a second look (``best_placements(only=...)``).
+SECOND_LOOK_WIDEN = 2.0
+
+
 def _filter_spec(spec: MatchSpec, sigma: np.ndarray) -> MatchSpec:
     """The invariant filter's tolerances widened in proportion to how uncertain this
     reconstruction is (its median point scale over ``filter_sigma_mm``, at most
     ``filter_widen_max`` times): at high tactile noise the extremes are millimetres off, and a
     filter tuned for 0.3 mm would drop the right model before its likelihood is looked at."""
-    from dataclasses import replace
-
     factor = float(np.clip(np.median(sigma) / spec.filter_sigma_mm, 1.0, spec.filter_widen_max))
-    if factor == 1.0:
-        return spec
+    return spec if factor == 1.0 else _widened(spec, factor)
+
+
+def _widened(spec: MatchSpec, factor: float) -> MatchSpec:
     return replace(spec, chord_tol_mm=spec.chord_tol_mm * factor, point_tol_mm=spec.point_tol_mm * factor,
                    invariant_tol_mm=spec.invariant_tol_mm * factor, arc_window_mm=spec.arc_window_mm * factor)
 
@@ -115,8 +134,6 @@ def _filter_spec(spec: MatchSpec, sigma: np.ndarray) -> MatchSpec:
 def _wide(spec: MatchSpec) -> MatchSpec:
     """The shortlist the probabilistic matcher scores: more models and placements than the
     paper's (the likelihood, not the invariant error, should choose among near ties)."""
-    from dataclasses import replace
-
     return replace(spec, shortlist_models=spec.prob_shortlist_models, shortlist_margin_mm=spec.prob_shortlist_margin_mm,
                    placements_per_model=spec.prob_placements_per_model)
 

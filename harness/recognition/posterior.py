@@ -36,6 +36,9 @@ class GraspEvidence:
     placements: dict[str, Placement]
     unknown_log_likelihood: float
     points: int
+    #: What the placements were found from (signature, scales, normals), for a second look at
+    #: models another grasp placed (``probabilistic.decide``); None when not kept.
+    source: tuple | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -59,9 +62,10 @@ class Posterior:
         return {**{n: round(p, 4) for n, p in models}, UNKNOWN: round(self.probabilities.get(UNKNOWN, 0.0), 4)}
 
 
-def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec) -> GraspEvidence:
+def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec,
+                   source: tuple | None = None) -> GraspEvidence:
     unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
-    return GraspEvidence(placements, unknown, points)
+    return GraspEvidence(placements, unknown, points, source)
 
 
 def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -> Posterior:

@@ -7,6 +7,8 @@ novelty test (``posterior``, ``novelty``). The invariant index stays the fast fi
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from harness.recognition.likelihood import best_placements
@@ -20,11 +22,30 @@ def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Model
              normals: tuple[np.ndarray, np.ndarray] | None = None) -> GraspEvidence:
     """What one grasp says about every model (``normals``: see ``likelihood.best_placements``)."""
     placements = best_placements(sig, scales, index, spec, normals)
-    return grasp_evidence(placements, len(sig.curve1) + len(sig.curve2), spec)
+    return grasp_evidence(placements, len(sig.curve1) + len(sig.curve2), spec, (sig, scales, normals))
 
 
 def decide(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> Posterior:
-    return fuse(evidences, index.models, spec)
+    return fuse(second_look(evidences, index, spec), index.models, spec)
+
+
+def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
+    """Each grasp's evidence with a placement of every model some other grasp placed (searched
+    for those models alone, ``best_placements(only=...)``), where the filter found none. The
+    fused posterior then weighs each model by its fit in every grasp instead of charging it
+    ``missing_penalty`` where the fast filter, tuned for speed on a large catalogue, dropped it."""
+    if len(evidences) < 2:
+        return evidences
+    placed = frozenset(n for e in evidences for n in e.placements)
+    out = []
+    for e in evidences:
+        missing = placed - set(e.placements)
+        if not missing or e.source is None:
+            out.append(e)
+            continue
+        found = best_placements(*e.source[:2], index, spec, e.source[2], only=missing)
+        out.append(replace(e, placements={**e.placements, **found}))
+    return out
 
 
 def candidates(posterior: Posterior, grasp: GraspEvidence) -> tuple[Candidate, ...]:
