@@ -50,7 +50,7 @@ class StepRecord:
 
     index: int
     direction: int
-    #: "move", "reverse:<friction|workspace|edge|circle|proximal|weak|spike>", or "hold:edge"
+    #: "move", "reverse:<friction|weight|workspace|edge|circle|proximal|weak|spike>", or "hold:edge"
     #: (a reversal at a pad edge taken back, ``Controller.into_edge_margin``)
     event: str
     q: np.ndarray  # measured angles (deg)
@@ -124,7 +124,8 @@ EDGE_MARGIN_SHARE = 0.5
 #: check (the object's weight, ``manipulation.weight_n``) does not. The loaded check judges a
 #: trend, the lower contact's friction angle rising as the object turns, and at high tactile
 #: noise one frame's contact can jump a cell (a dead cell under it) and the angle 15 deg with it:
-#: so a direction ends on the second such step in a row (``Controller.weigh``), not the first.
+#: so a direction ends on the second such step in a row (``Controller.weigh``), not the first,
+#: with the reason ``weight`` (the paper's own check's is ``friction``).
 WEIGHT_WARNING = "weight"
 WEIGHT_STRIKES = 2
 
@@ -275,14 +276,14 @@ class Controller:
 
     def weigh(self, target: np.ndarray | None, reason: str) -> tuple[np.ndarray | None, str]:
         """The step ``plan`` proposes, with the loaded friction check's warning counted: the
-        ``WEIGHT_STRIKES``-th warning in a row ends the direction (reason ``friction``)."""
+        ``WEIGHT_STRIKES``-th warning in a row ends the direction (reason ``weight``)."""
         if reason != WEIGHT_WARNING:
             self.weight_strikes = 0
             return target, reason
         self.weight_strikes += 1
         if self.weight_strikes >= WEIGHT_STRIKES:
             self.weight_strikes = 0
-            return None, "friction"
+            return None, "weight"
         return target, ""
 
     def into_edge_margin(self, contacts: ContactPair, q_cmd: np.ndarray, reason: str) -> tuple[np.ndarray | None, str]:

@@ -238,7 +238,7 @@ def test_the_objects_weight_ends_a_direction_the_weightless_check_lets_through()
     controller = Controller(None, spec, TrialRecord("x", "sim", 0, spec, ""))
     step = np.zeros(7)
     verdicts = [controller.weigh(step, r)[1] for r in (WEIGHT_WARNING, "", WEIGHT_WARNING, WEIGHT_WARNING)]
-    assert verdicts == ["", "", "", "friction"]
+    assert verdicts == ["", "", "", "weight"]
 
 
 def test_when_the_other_way_is_blocked_a_direction_goes_on_into_its_edge_margin():
