@@ -7,7 +7,8 @@ Each step (lines 7-20): read a tactile frame; P1, P2 from the distal pads' centr
 kinematics (the tip's curvature included); d (eq. 1), G (eqs. 2-3), L1 and L2 (the contacts'
 arc displacements on the pads), delta-alpha by eq. (8) and by the rolling estimator; F_i and the
 force regulation of d_{i+1}; the next contact points on the circle of diameter d_{i+1} about G
-(eqs. 4-5); the friction check and the workspace check (inverse kinematics of each finger for
+(eqs. 4-5); the friction check (the paper's, and ours with the object's weight on the lower
+contact, ``Controller.weigh``) and the workspace check (inverse kinematics of each finger for
 the pad point now in contact, within the joint limits, and no contact heading into the last
 ``edge_margin_m`` of its pad's sensing area, where it could no longer be measured); then move,
 or reverse.
@@ -125,7 +126,9 @@ EDGE_MARGIN_SHARE = 0.5
 #: trend, the lower contact's friction angle rising as the object turns, and at high tactile
 #: noise one frame's contact can jump a cell (a dead cell under it) and the angle 15 deg with it:
 #: so a direction ends on the second such step in a row (``Controller.weigh``), not the first,
-#: with the reason ``weight`` (the paper's own check's is ``friction``).
+#: with the reason ``weight`` (the paper's own check's is ``friction``). Measured with
+#: ``harness nightly --noise high --seeds 30``: on the first warning the cylinder at seed 4
+#: aborted; on the third, three ellipse trials fell as they did without the check.
 WEIGHT_WARNING = "weight"
 WEIGHT_STRIKES = 2
 
