@@ -62,10 +62,21 @@ def recognize_steps(db: sqlite_utils.Database, steps, spec: MatchSpec, method: s
     }
 
 
-def grasp_evidence(recon, trial_steps: TrialSteps, sig, index, spec: MatchSpec, sensor: SensorSpec | None):
-    """One grasp's evidence: its points, their scales and their measured normals."""
+def grasp_evidence(recon, trial_steps: TrialSteps, sig, index, spec: MatchSpec, sensor: SensorSpec | None,
+                   turn_deg: float | None = None):
+    """One grasp's evidence: its points, their scales and their measured normals (and, for a
+    grasp of an episode, how far the object was turned for it: ``presented_turn_deg``)."""
     return probabilistic.evidence(sig, point_scales(recon, spec, sensor), index, spec,
-                                  object_normals(recon, trial_steps) if spec.normal_weight > 0 else None)
+                                  object_normals(recon, trial_steps) if spec.normal_weight > 0 else None, turn_deg)
+
+
+def presented_turn_deg(trial: dict) -> float | None:
+    """The orientation the experimenter was asked to present a stored trial's object at (deg;
+    ``episode.grasp_spec`` turns it grasp by grasp), without the presentation's own jitter."""
+    try:
+        return float(trial["spec"]["placement"]["orientation_deg"])
+    except (KeyError, TypeError, ValueError):
+        return None
 
 
 def _reconstruction(steps, method: str):
@@ -150,7 +161,8 @@ def recognize_episode(db: sqlite_utils.Database, episode_id: int, spec: MatchSpe
     evidences = []
     for trial in trials:
         recon, trial_steps = _reconstruction(trial["steps"], method)
-        evidences.append(grasp_evidence(recon, trial_steps, signature(recon), index, spec, _sensor(trial)))
+        evidences.append(grasp_evidence(recon, trial_steps, signature(recon), index, spec, _sensor(trial),
+                                        presented_turn_deg(trial)))
     if not evidences:
         return {"episode": episode_id, "recognized": None, "confidence": None, "posterior": None, "grasps": 0,
                 "candidates": [], "matcher": "probabilistic", "method": method, "trial_ids": []}

@@ -300,6 +300,12 @@ class MatchSpec:
     grasp_correlation: float = 0.0
     #: Log-likelihood below unknown's for a model the invariant index did not place in a grasp.
     missing_penalty: float = 3.0
+    #: How far (deg) a grasp's presentation may be off the turn the experimenter was asked for,
+    #: relative to another grasp's (``probabilistic.turn_consistent``; 0: grasps placed
+    #: independently). The simulated experimenter jitters each presentation by +-15 deg
+    #: (``PlacementSpec.orientation_jitter_deg``), so two differ by up to 30. On the zoo at 3
+    #: grasps, 30 named 59/88 (40: 57, 55: 56; independent placements 53).
+    turn_tolerance_deg: float = 30.0
     #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
     novelty_window_mm: float = 5.0
     novelty_cap: float = 16.0
@@ -318,7 +324,8 @@ class MatchSpec:
                   "t_dof", "points_per_dof", "unknown_z", "sigma_normal_deg", "novelty_window_mm", "novelty_cap", "novelty_max",
                   "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model", "filter_sigma_mm",
                   "filter_widen_max")
-        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight", "grasp_correlation")
+        _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight", "grasp_correlation",
+                      "turn_tolerance_deg")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError.about("match.r2_min", "must be within 0..1")
         if not MIN_SPACING_MM <= self.spacing_mm <= MAX_SPACING_MM:  # finer: billions of resampled points

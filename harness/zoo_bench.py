@@ -88,7 +88,7 @@ def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] |
 
 def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
     """Per episode, the ok grasps in grasp order: (grasp, GraspEvidence, paper MatchResult)."""
-    from harness.recognize import _reconstruction, _sensor, grasp_evidence
+    from harness.recognize import _reconstruction, _sensor, grasp_evidence, presented_turn_deg
 
     out: dict[int, list] = {}
     for row in db.query("select id, episode, grasp from trials where episode is not null and status = 'ok' "
@@ -96,7 +96,7 @@ def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
         trial = load_trial(db, row["id"])
         recon, trial_steps = _reconstruction(trial["steps"], spec.method)
         sig = signature(recon)
-        grasp = grasp_evidence(recon, trial_steps, sig, index, spec, _sensor(trial))
+        grasp = grasp_evidence(recon, trial_steps, sig, index, spec, _sensor(trial), presented_turn_deg(trial))
         out.setdefault(row["episode"], []).append((row["grasp"], grasp, match(sig, index, spec)))
     return out
 

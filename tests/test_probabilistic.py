@@ -174,3 +174,32 @@ def test_a_model_the_filter_dropped_in_one_grasp_is_placed_there_by_a_second_loo
                                                            .probabilities["ellipse"], abs=0.01)
     blind = dataclasses.replace(dropped, source=None)
     assert "ellipse" not in probabilistic.second_look([first, blind], index, SPEC)[1].placements
+
+
+def _turned_grasp(index, contour, turn_deg, seed, turn_known=True):
+    """One grasp of ``contour`` presented turned by ``turn_deg``: the fingers touch the same two
+    places of the hand, so they see the object's boundary ``turn_deg`` further round, turned."""
+    recon = _reconstruction(contour, spans=((160 - turn_deg, 35), (-20 - turn_deg, 35)), noise=0.1, seed=seed,
+                            turn_deg=turn_deg, shift=(3.0, -2.0))
+    return probabilistic.evidence(signature(recon), point_scales(recon, SPEC), index, SPEC,
+                                  turn_deg=turn_deg if turn_known else None)
+
+
+def test_an_ellipse_that_fits_each_grasp_of_a_circle_alone_does_not_fit_them_turned():
+    """A 40 mm circle grasped twice, turned 90 deg between: a 45 x 40 ellipse fits each grasp on
+    its own (its 40 mm width across the fingers each time), but not both with the turn between
+    them, which the circle does. With the turns unknown the two stay confused; with them the
+    circle gains and the ellipse loses. The ellipse itself, grasped the same way, keeps its fit."""
+    models = {"circle": _shape("cylinder", r=20.0), "ellipse": _shape("ellipse", a=22.5, b=20.0)}
+    index = ModelIndex.build(models)
+    for truth, other in (("circle", "ellipse"), ("ellipse", "circle")):
+        blind = [_turned_grasp(index, models[truth], t, seed, turn_known=False) for t, seed in ((0.0, 1), (90.0, 2))]
+        known = [_turned_grasp(index, models[truth], t, seed) for t, seed in ((0.0, 1), (90.0, 2))]
+        independent = probabilistic.decide(blind, index, SPEC).probabilities
+        coupled = probabilistic.decide(known, index, SPEC).probabilities
+        if truth == "circle":
+            assert all(other in g.placements for g in blind)  # the ellipse fits each grasp alone
+            assert coupled[other] < 0.5 * independent[other] and coupled[truth] > independent[truth]
+        assert coupled[truth] >= independent[truth] - 0.02
+    off = dataclasses.replace(SPEC, turn_tolerance_deg=0.0)
+    assert probabilistic.turn_consistent(known, index, off) is known

@@ -81,26 +81,66 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
         rows = np.flatnonzero([name in only for name in index.names])
         hits = hits[np.isin(hits[:, 1].astype(int), rows)] if len(hits) else hits
         shortlist_spec = replace(shortlist_spec, shortlist_models=max(len(only), 1), shortlist_margin_mm=np.inf)
-    points = np.vstack([sig.curve1, sig.curve2])
-    measured = None if normals is None else np.vstack(normals)
-    n1 = len(sig.curve1)
     best: dict[str, Placement] = {}
     for row, i, j in _shortlist(hits, shortlist_spec, index.names):
         contour = index.contours[row]
         start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
-        rotation, translation, dist, tangent = _robust_icp(points, sigma, contour, index._trees[row], *start, spec)
-        z = dist / sigma
-        loglik = tempered_log_likelihood(z, spec)
-        angles = None
-        if measured is not None:
-            angles = _normal_angles(measured, tangent, rotation) / spec.sigma_normal_deg
-            loglik += spec.normal_weight * tempered_log_likelihood(angles, spec)
-        name = index.names[row]
-        if name not in best or loglik > best[name].log_likelihood:
-            best[name] = Placement(name, row, rotation, translation, z[:n1], z[n1:], loglik,
-                                   float(np.sqrt(np.mean(dist ** 2))),
-                                   None if angles is None else angles[:n1], None if angles is None else angles[n1:])
+        placed = _placed(sig, sigma, normals, index, row, start, spec)
+        if placed.name not in best or placed.log_likelihood > best[placed.name].log_likelihood:
+            best[placed.name] = placed
     return best
+
+
+def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
+                   normals: tuple[np.ndarray, np.ndarray] | None, row: int, rotation: float,
+                   tolerance: float, also: Placement | None = None) -> Placement | None:
+    """The best placement of index row ``row`` whose rotation is within ``tolerance`` (rad) of
+    ``rotation``, or None: the index's candidates for that row (tolerances ``SECOND_LOOK_WIDEN``
+    times wider) that start within the window, and ``also`` (the grasp's own placement) if it
+    lies there, each refined by ICP and kept only if it stays in the window."""
+    sigma = np.concatenate(scales)
+    hits = _invariant_hits(sig, index, _widened(_filter_spec(spec, sigma), SECOND_LOOK_WIDEN))
+    hits = hits[hits[:, 1].astype(int) == row] if len(hits) else hits
+    contour = index.contours[row]
+    starts = [] if also is None or also.row != row else [(also.rotation, np.asarray(also.translation))]
+    for _, _, i, j in hits[np.argsort(hits[:, 0], kind="stable")] if len(hits) else ():
+        if len(starts) > NEAR_STARTS:
+            break
+        start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[int(i)], contour[int(j)])
+        if abs(_wrap(start[0] - rotation)) < tolerance:
+            starts.append(start)
+    best = None
+    for start in starts:
+        if abs(_wrap(start[0] - rotation)) >= tolerance:
+            continue
+        placed = _placed(sig, sigma, normals, index, row, start, spec)
+        if abs(_wrap(placed.rotation - rotation)) < tolerance and (best is None or placed.log_likelihood > best.log_likelihood):
+            best = placed
+    return best
+
+
+#: How many of the index's candidates ``placement_near`` refines (best invariant error first).
+NEAR_STARTS = 4
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _placed(sig: Signature, sigma: np.ndarray, normals, index: ModelIndex, row: int, start, spec: MatchSpec) -> Placement:
+    """The placement ICP reaches from ``start`` (rotation, translation) on index row ``row``,
+    with its residuals and tempered log-likelihood."""
+    points = np.vstack([sig.curve1, sig.curve2])
+    n1 = len(sig.curve1)
+    rotation, translation, dist, tangent = _robust_icp(points, sigma, index.contours[row], index._trees[row], *start, spec)
+    z = dist / sigma
+    loglik = tempered_log_likelihood(z, spec)
+    angles = None
+    if normals is not None:
+        angles = _normal_angles(np.vstack(normals), tangent, rotation) / spec.sigma_normal_deg
+        loglik += spec.normal_weight * tempered_log_likelihood(angles, spec)
+    return Placement(index.names[row], row, rotation, translation, z[:n1], z[n1:], loglik, float(np.sqrt(np.mean(dist ** 2))),
+                     None if angles is None else angles[:n1], None if angles is None else angles[n1:])
 
 
 def _normal_angles(measured: np.ndarray, tangent: np.ndarray, rotation: float) -> np.ndarray:

@@ -39,6 +39,10 @@ class GraspEvidence:
     #: What the placements were found from (signature, scales, normals), for a second look at
     #: models another grasp placed (``probabilistic.decide``); None when not kept.
     source: tuple | None = field(default=None, compare=False, repr=False)
+    #: How far the object was turned (deg) when this grasp was presented, from the episode's
+    #: first orientation as the experimenter was asked to (``episode.presentations``); None
+    #: when not known (``probabilistic.turn_consistent``).
+    turn_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -63,9 +67,9 @@ class Posterior:
 
 
 def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec,
-                   source: tuple | None = None) -> GraspEvidence:
+                   source: tuple | None = None, turn_deg: float | None = None) -> GraspEvidence:
     unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
-    return GraspEvidence(placements, unknown, points, source)
+    return GraspEvidence(placements, unknown, points, source, turn_deg)
 
 
 def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -> Posterior:

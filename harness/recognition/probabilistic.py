@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import best_placements
+from harness.recognition.likelihood import best_placements, placement_near
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
 from harness.recognition.signature import Signature
@@ -19,14 +19,66 @@ from harness.spec import MatchSpec
 
 
 def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
-             normals: tuple[np.ndarray, np.ndarray] | None = None) -> GraspEvidence:
-    """What one grasp says about every model (``normals``: see ``likelihood.best_placements``)."""
+             normals: tuple[np.ndarray, np.ndarray] | None = None, turn_deg: float | None = None) -> GraspEvidence:
+    """What one grasp says about every model (``normals``: see ``likelihood.best_placements``;
+    ``turn_deg``: how far the object was turned for this grasp, see ``turn_consistent``)."""
     placements = best_placements(sig, scales, index, spec, normals)
-    return grasp_evidence(placements, len(sig.curve1) + len(sig.curve2), spec, (sig, scales, normals))
+    return grasp_evidence(placements, len(sig.curve1) + len(sig.curve2), spec, (sig, scales, normals), turn_deg)
 
 
 def decide(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> Posterior:
-    return fuse(second_look(evidences, index, spec), index.models, spec)
+    return fuse(turn_consistent(second_look(evidences, index, spec), index, spec), index.models, spec)
+
+
+def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
+    """Each model's placements made to agree with how the object was turned between grasps.
+
+    Every grasp places each model on its own; but the experimenter turned the object by a known
+    amount between grasps (90 deg, then 45, each presentation within ``turn_tolerance_deg`` of
+    it), so a model is the object only if one orientation of it explains all grasps. A 45 x 40 mm
+    ellipse fits each grasp of a 40 mm cylinder alone, always showing its 40 mm width to the
+    fingers; turned by 90 deg between grasps it would have to show 45 mm, and does not fit. Per
+    model, each grasp's placement is tried as the reference; the others are placed within the
+    tolerance of the reference's rotation minus the turn between them (``placement_near``, same
+    index row: a turned object is not mirrored), a grasp where none fits counts as one where the
+    model was not placed; the reference with the highest total wins. A symmetric model (a
+    circle) fits at any rotation, so it loses nothing. Off when a grasp's turn is unknown or the
+    tolerance is 0."""
+    tolerance = np.radians(spec.turn_tolerance_deg)
+    if len(evidences) < 2 or tolerance <= 0 or any(e.turn_deg is None or e.source is None for e in evidences):
+        return evidences
+    placements = [dict(e.placements) for e in evidences]
+    for name in sorted({n for e in evidences for n in e.placements}):
+        chosen = _consistent_set(name, evidences, index, spec, tolerance)
+        for k, placed in enumerate(chosen):
+            if placed is None:
+                placements[k].pop(name, None)
+            else:
+                placements[k][name] = placed
+    return [replace(e, placements=p) for e, p in zip(evidences, placements)]
+
+
+def _consistent_set(name: str, evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec,
+                    tolerance: float) -> list:
+    """Per grasp, ``name``'s placement consistent with the best reference grasp (None: none fits)."""
+    best_total, best = -np.inf, [None] * len(evidences)
+    for r, reference in enumerate(evidences):
+        ref = reference.placements.get(name)
+        if ref is None:
+            continue
+        chosen, total = [], 0.0
+        for k, e in enumerate(evidences):
+            if k == r:
+                placed = ref
+            else:
+                rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
+                placed = placement_near(*e.source[:2], index, spec, e.source[2], ref.row, rotation, tolerance,
+                                        e.placements.get(name))
+            chosen.append(placed)
+            total += placed.log_likelihood if placed is not None else e.unknown_log_likelihood - spec.missing_penalty
+        if total > best_total:
+            best_total, best = total, chosen
+    return best
 
 
 def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
