@@ -1,8 +1,10 @@
 """The probabilistic matcher, end to end for one grasp or an episode of grasps.
 
 signature + per-point scales (``uncertainty``) -> each model's best placement and tempered
-Student-t log-likelihood (``likelihood``) -> a posterior over the models and unknown, with the
-novelty test (``posterior``, ``novelty``). The invariant index stays the fast filter.
+Student-t log-likelihood (``likelihood``) -> for an episode, a second look at models another
+grasp placed (``second_look``) and placements that agree with the turns between the grasps
+(``turn_consistent``) -> a posterior over the models and unknown, with the novelty test
+(``posterior``, ``novelty``). The invariant index stays the fast filter.
 """
 
 from __future__ import annotations
