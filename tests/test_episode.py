@@ -8,8 +8,9 @@ from conftest import run_cli
 from harness import episode as episodes
 from harness.db import open_db
 from harness.recognition.models import find_builtin
-from harness.recognize import recognize_episode
+from harness.recognize import presented_turn_deg, recognize_episode
 from harness.session import resolve_spec
+from harness.store import load_trial
 
 
 def test_every_grasp_is_stored_linked_and_the_episode_is_fused_again(tmp_path, monkeypatch):
@@ -23,6 +24,9 @@ def test_every_grasp_is_stored_linked_and_the_episode_is_fused_again(tmp_path, m
     assert [r["seed"] for r in rows] == [2, episodes.grasp_seed(2, 1)]
     turns = [json.loads(r["spec"])["placement"]["orientation_deg"] for r in rows]
     assert turns[0] == 0.0 and turns[1] in episodes.presentations(1)
+    # what the fused recognition reads as each grasp's turn (``probabilistic.turn_consistent``)
+    assert [presented_turn_deg(load_trial(db, r["id"])) for r in rows] == turns
+    assert presented_turn_deg({"spec": {}}) is None
     fused = recognize_episode(db, outcome.episode_id, spec.match)
     ok = [r["id"] for r in db.query("select id from trials where status = 'ok'")]
     assert fused["grasps"] == len(ok) and fused["trial_ids"] == ok
