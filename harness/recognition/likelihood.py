@@ -72,10 +72,7 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
     if not index.contours:
         return {}
     sigma = np.concatenate(scales)
-    filter_spec = _filter_spec(spec, sigma)
-    if only is not None:
-        filter_spec = _widened(filter_spec, SECOND_LOOK_WIDEN)
-    hits = _invariant_hits(sig, index, filter_spec)
+    hits = wide_hits(sig, scales, index, spec) if only is not None else _invariant_hits(sig, index, _filter_spec(spec, sigma))
     shortlist_spec = _wide(spec)
     if only is not None:
         rows = np.flatnonzero([name in only for name in index.names])
@@ -91,15 +88,23 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
     return best
 
 
+def wide_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec) -> np.ndarray:
+    """The invariant index's candidates (all rows) with its tolerances ``SECOND_LOOK_WIDEN``
+    times wider: what a second look (``best_placements(only=...)``, ``placement_near``) starts
+    from. They depend on the grasp alone, so one call serves every model looked at again."""
+    return _invariant_hits(sig, index, _widened(_filter_spec(spec, np.concatenate(scales)), SECOND_LOOK_WIDEN))
+
+
 def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
                    normals: tuple[np.ndarray, np.ndarray] | None, row: int, rotation: float,
-                   tolerance: float, also: Placement | None = None) -> Placement | None:
+                   tolerance: float, also: Placement | None = None, hits: np.ndarray | None = None) -> Placement | None:
     """The best placement of index row ``row`` whose rotation is within ``tolerance`` (rad) of
-    ``rotation``, or None: the index's candidates for that row (tolerances ``SECOND_LOOK_WIDEN``
-    times wider) that start within the window, and ``also`` (the grasp's own placement) if it
-    lies there, each refined by ICP and kept only if it stays in the window."""
+    ``rotation``, or None: the index's candidates for that row (``wide_hits``; pass them as
+    ``hits`` when placing several models on one grasp) that start within the window, and
+    ``also`` (the grasp's own placement) if it lies there, each refined by ICP and kept only if
+    it stays in the window."""
     sigma = np.concatenate(scales)
-    hits = _invariant_hits(sig, index, _widened(_filter_spec(spec, sigma), SECOND_LOOK_WIDEN))
+    hits = wide_hits(sig, scales, index, spec) if hits is None else hits
     hits = hits[hits[:, 1].astype(int) == row] if len(hits) else hits
     contour = index.contours[row]
     starts = [] if also is None or also.row != row else [(also.rotation, np.asarray(also.translation))]

@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import best_placements, placement_near
+from harness.recognition.likelihood import best_placements, placement_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
 from harness.recognition.signature import Signature
@@ -50,8 +50,9 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     if len(evidences) < 2 or tolerance <= 0 or any(e.turn_deg is None or e.source is None for e in evidences):
         return evidences
     placements = [dict(e.placements) for e in evidences]
+    hits = [wide_hits(*e.source[:2], index, spec) for e in evidences]  # each grasp's, for every model
     for name in sorted({n for e in evidences for n in e.placements}):
-        chosen = _consistent_set(name, evidences, index, spec, tolerance)
+        chosen = _consistent_set(name, evidences, hits, index, spec, tolerance)
         for k, placed in enumerate(chosen):
             if placed is None:
                 placements[k].pop(name, None)
@@ -60,8 +61,8 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     return [replace(e, placements=p) for e, p in zip(evidences, placements)]
 
 
-def _consistent_set(name: str, evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec,
-                    tolerance: float) -> list:
+def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.ndarray], index: ModelIndex,
+                    spec: MatchSpec, tolerance: float) -> list:
     """Per grasp, ``name``'s placement consistent with the best reference grasp (None: none fits)."""
     best_total, best = -np.inf, [None] * len(evidences)
     for r, reference in enumerate(evidences):
@@ -75,7 +76,7 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], index: ModelIndex
             else:
                 rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
                 placed = placement_near(*e.source[:2], index, spec, e.source[2], ref.row, rotation, tolerance,
-                                        e.placements.get(name))
+                                        e.placements.get(name), hits[k])
             chosen.append(placed)
             total += placed.log_likelihood if placed is not None else e.unknown_log_likelihood - spec.missing_penalty
         if total > best_total:

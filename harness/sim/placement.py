@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from shapely.geometry import Polygon
 
+from harness import equations as eq
 from harness import kinematics, sdh2
 from harness.errors import ObjectError
 from harness.sim.objects import PlanarPose
@@ -116,8 +117,7 @@ MAX_CRADLE_PHI_DEG = 25.0
 def cradle_phi_deg(s0: np.ndarray, s2: np.ndarray, d0: np.ndarray, d2: np.ndarray) -> float:
     """The larger friction angle of a planned cradle: contacts ``s0``, ``s2`` with outward
     normals ``d0``, ``d2`` (the pads push along -d)."""
-    seg = (s2 - s0) / np.linalg.norm(s2 - s0)
-    return float(np.degrees(max(np.arccos(np.clip(-d0 @ seg, -1.0, 1.0)), np.arccos(np.clip(d2 @ seg, -1.0, 1.0)))))
+    return float(np.degrees(max(eq.friction_angle(-d0, s2 - s0), eq.friction_angle(-d2, s0 - s2))))
 
 
 #: The two fingers' proximal angles at first contact may differ by this much (deg). An uneven
