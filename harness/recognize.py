@@ -67,7 +67,7 @@ def grasp_evidence(recon, trial_steps: TrialSteps, sig, index, spec: MatchSpec, 
     """One grasp's evidence: its points, their scales and their measured normals (and, for a
     grasp of an episode, how far the object was turned for it: ``presented_turn_deg``)."""
     return probabilistic.evidence(sig, point_scales(recon, spec, sensor), index, spec,
-                                  object_normals(recon, trial_steps) if spec.normal_weight > 0 else None, turn_deg)
+                                  object_normals(recon, trial_steps, spec) if spec.normal_weight > 0 else None, turn_deg)
 
 
 def presented_turn_deg(trial: dict) -> float | None:

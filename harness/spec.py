@@ -285,8 +285,9 @@ class MatchSpec:
     #: ``spread_weight`` x the spread of the passes in each bin (``uncertainty``).
     sigma_floor_mm: float = 0.3
     spread_weight: float = 2.0
-    #: The measured surface normals (``normals``): their angle scale, and their weight against the
-    #: distances in the log-likelihood (0: positions only).
+    #: The measured surface normals (``normals``): the floor of their per-bin angle scale (the
+    #: passes' spread in a bin widens it), and their weight against the distances in the
+    #: log-likelihood (0: positions only).
     sigma_normal_deg: float = 5.0
     normal_weight: float = 0.5
     #: Student-t degrees of freedom of the residuals (heavy tails: a few bad points are allowed).

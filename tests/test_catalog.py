@@ -141,4 +141,7 @@ def test_an_object_that_is_not_enrolled_comes_out_unknown(capsys, tmp_path):
                                "--db", str(tmp_path / "h.sqlite"), "--json")
     assert status == 0, err
     report = json.loads(out)
-    assert report["status"] == "ok" and report["recognized"] is None and report["candidates"] == []
+    assert report["status"] == "ok" and report["recognized"] is None
+    # the candidates are still listed, each far from an answer; unknown holds the mass
+    assert all(c["score"] < 0.05 for c in report["candidates"])
+    assert report["posterior"]["unknown"] > 0.95 and report["confidence"] == report["posterior"]["unknown"]

@@ -7,6 +7,7 @@ from harness.recognition import shapes
 from harness.recognition.match import ModelIndex, match
 from harness.recognition.reconstruct import Reconstruction
 from harness.recognition.signature import PAIRS, signature
+from harness.spec import MatchSpec
 
 
 def _arc_portion(contour_mm, start_deg, span_deg):
@@ -98,6 +99,33 @@ def test_an_object_that_is_not_enrolled_is_unknown(library):
     _, index = library
     triangle = shapes.build_shape("polygon", {"n": 3, "r": 45.0, "fillet": 8.0})[0].points
     assert match(signature(_reconstruction(triangle, noise=0.1)), index).recognized is None
+
+
+def test_contacts_on_rounded_corners_closer_than_the_narrowest_width_still_find_the_model():
+    """Two portions on a block's right-hand corners (as fingers holding it near its end touch
+    it) lie closer than its narrowest caliper width, which the filter once took as a bound."""
+    from harness.recognition.match import _invariant_hits, _min_width
+
+    block = shapes.build_shape("rounded-rect", {"w": 70, "h": 52, "r": 14})[0].points
+    index = ModelIndex.build({"block": block})
+    sig = signature(_reconstruction(block, spans=((24, 18), (-42, 18))))
+    spec = MatchSpec()
+    assert sig.invariants[1:5].max() < _min_width(block) - spec.invariant_tol_mm  # below the old bound
+    assert len(_invariant_hits(sig, index, spec)) > 0
+    assert match(sig, index, spec).recognized == "block"
+
+
+def test_a_reconstruction_wider_than_the_models_diameter_still_finds_it():
+    """At high tactile noise the reconstruction's ends are its least sure points: the 80 mm
+    cylinder read 82.6 mm between them. The size gate must not skip the model for that."""
+    from harness.recognition.match import _invariant_hits
+
+    circle = shapes.build_shape("cylinder", {"r": 40.0})[0].points
+    index = ModelIndex.build({"cylinder-80": circle})
+    sig = signature(_reconstruction(circle * 1.035, spans=((150, 40), (-30, 40))))
+    spec = MatchSpec()
+    assert sig.invariants.max() > 80.0 + spec.invariant_tol_mm  # beyond the diameter and its tolerance
+    assert len(_invariant_hits(sig, index, spec)) > 0
 
 
 def test_candidates_are_ranked_by_score(library):

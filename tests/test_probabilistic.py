@@ -203,3 +203,49 @@ def test_an_ellipse_that_fits_each_grasp_of_a_circle_alone_does_not_fit_them_tur
         assert coupled[truth] >= independent[truth] - 0.02
     off = dataclasses.replace(SPEC, turn_tolerance_deg=0.0)
     assert probabilistic.turn_consistent(known, index, off) is known
+
+
+def _normals_of_passes(wander_deg, bins=8):
+    """A straight stretch read in three passes over ``bins`` 0.5 mm bins, the passes' pad normals
+    turned by -``wander_deg``, 0 and +``wander_deg`` (the object's outward normal is +y)."""
+    from harness.recognition.reconstruct import Reconstruction, TrialSteps
+
+    arc = np.tile((np.arange(bins) + 0.5) * 0.5e-3, 3)
+    turn = np.radians(np.repeat([-wander_deg, 0.0, wander_deg], bins))
+    pad = np.stack([np.sin(turn), -np.cos(turn)], -1)  # the pad faces the object: -(its normal)
+    points = np.stack([arc, np.zeros_like(arc)], -1)
+    zeros = np.zeros(len(arc))
+    steps = TrialSteps(points, points, pad, pad, zeros, zeros, zeros, points, zeros, zeros, None)
+    return Reconstruction("test", points, points, arc, arc), steps
+
+
+def test_normals_that_disagree_between_passes_get_a_wider_scale():
+    from harness.recognition.normals import object_normals
+
+    steady = object_normals(*_normals_of_passes(0.0), SPEC)
+    wandering = object_normals(*_normals_of_passes(12.0), SPEC)
+    assert steady.curve1 == pytest.approx(np.tile([0.0, 1.0], (8, 1)), abs=1e-9)
+    assert steady.scale1_deg == pytest.approx(np.full(8, SPEC.sigma_normal_deg))
+    # samples at -12, 0 and +12 deg: an RMS spread of 12 sqrt(2/3) deg, times spread_weight
+    spread = 12.0 * np.sqrt(2.0 / 3.0)
+    assert wandering.curve1 == pytest.approx(np.tile([0.0, 1.0], (8, 1)), abs=1e-9)
+    assert wandering.scale1_deg == pytest.approx(np.full(8, np.hypot(SPEC.sigma_normal_deg, SPEC.spread_weight * spread)))
+
+
+def test_a_placement_standardises_each_normal_by_its_own_scale(catalogue):
+    from harness.recognition.likelihood import best_placements
+    from harness.recognition.normals import MeasuredNormals
+
+    _, index = catalogue
+    recon = _reconstruction(_shape("ellipse"), noise=0.05, turn_deg=25.0)
+    sig = signature(recon)
+    scales = point_scales(recon, SPEC)
+    k1, k2 = len(sig.curve1), len(sig.curve2)
+    up = (np.tile([0.0, 1.0], (k1, 1)), np.tile([0.0, 1.0], (k2, 1)))  # wrong on purpose: far off
+    narrow = MeasuredNormals(*up, np.full(k1, 5.0), np.full(k2, 5.0))
+    wide = MeasuredNormals(*up, np.full(k1, 10.0), np.full(k2, 10.0))
+    a = best_placements(sig, scales, index, SPEC, narrow)["ellipse"]
+    b = best_placements(sig, scales, index, SPEC, wide)["ellipse"]
+    assert b.rotation == a.rotation  # ICP places by the positions alone
+    assert b.a1 == pytest.approx(a.a1 / 2.0) and b.a2 == pytest.approx(a.a2 / 2.0)
+    assert b.log_likelihood > a.log_likelihood

@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.special import gammaln
 
+from harness.recognition.normals import MeasuredNormals
 from harness.recognition.match import ModelIndex, _apply, _invariant_hits, _shortlist, _two_point_transform
 from harness.recognition.signature import Signature
 from harness.spec import MatchSpec
@@ -58,11 +59,12 @@ def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> float:
 
 
 def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
-                    spec: MatchSpec, normals: tuple[np.ndarray, np.ndarray] | None = None,
+                    spec: MatchSpec, normals: MeasuredNormals | None = None,
                     only: frozenset[str] | None = None) -> dict[str, Placement]:
     """Per model name, its highest-likelihood placement among the invariant index's candidates.
-    ``normals``: the measured outward normals of curve1 and curve2 (``normals.object_normals``);
-    each point's normal, against the model's where the point lands, is evidence too.
+    ``normals``: the measured outward normals of curve1 and curve2 and their scales
+    (``normals.object_normals``); each point's normal, against the model's where the point
+    lands, is evidence too.
 
     ``only``: a second look at these models alone (``probabilistic.decide``), with the filter's
     tolerances ``SECOND_LOOK_WIDEN`` times wider and no shortlist cap: a model that another grasp
@@ -96,7 +98,7 @@ def wide_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Mode
 
 
 def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
-                   normals: tuple[np.ndarray, np.ndarray] | None, row: int, rotation: float,
+                   normals: MeasuredNormals | None, row: int, rotation: float,
                    tolerance: float, also: Placement | None = None, hits: np.ndarray | None = None) -> Placement | None:
     """The best placement of index row ``row`` whose rotation is within ``tolerance`` (rad) of
     ``rotation``, or None: the index's candidates for that row (``wide_hits``; pass them as
@@ -142,7 +144,8 @@ def _placed(sig: Signature, sigma: np.ndarray, normals, index: ModelIndex, row: 
     loglik = tempered_log_likelihood(z, spec)
     angles = None
     if normals is not None:
-        angles = _normal_angles(np.vstack(normals), tangent, rotation) / spec.sigma_normal_deg
+        measured, scale_deg = normals.stacked()
+        angles = _normal_angles(measured, tangent, rotation) / scale_deg
         loglik += spec.normal_weight * tempered_log_likelihood(angles, spec)
     return Placement(index.names[row], row, rotation, translation, z[:n1], z[n1:], loglik, float(np.sqrt(np.mean(dist ** 2))),
                      None if angles is None else angles[:n1], None if angles is None else angles[n1:])
@@ -186,23 +189,20 @@ def _wide(spec: MatchSpec) -> MatchSpec:
 def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance of each point to the closed polyline ``contour``, the foot of it there and the
     unit direction of the segment it lands on, looking at the two segments beside the nearest
-    vertex."""
+    vertex (both at once: this runs in every ICP iteration of every placement)."""
     n = len(contour)
     nearest = tree.query(points)[1]
-    best_d = np.full(len(points), np.inf)
-    best_foot = np.zeros_like(points)
-    best_dir = np.zeros_like(points)
-    for step in (-1, 1):
-        a, b = contour[nearest], contour[(nearest + step) % n]
-        ab = b - a
-        length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
-        t = np.clip(np.sum((points - a) * ab, axis=1) / length2, 0.0, 1.0)
-        foot = a + t[:, None] * ab
-        d = np.linalg.norm(points - foot, axis=1)
-        closer = d < best_d
-        best_d[closer], best_foot[closer] = d[closer], foot[closer]
-        best_dir[closer] = (step * ab / np.sqrt(length2)[:, None])[closer]  # along the contour's direction
-    return best_d, best_foot, best_dir
+    a = contour[nearest]
+    ab = contour[np.stack([(nearest - 1) % n, (nearest + 1) % n])] - a  # (2, k, 2): before, after
+    length2 = np.maximum(np.einsum("skd,skd->sk", ab, ab), 1e-12)
+    t = np.clip(np.einsum("kd,skd->sk", points - a, ab) / length2, 0.0, 1.0)
+    foot = a + t[..., None] * ab
+    gap = points - foot
+    d = np.sqrt(np.einsum("skd,skd->sk", gap, gap))
+    after = (d[1] < d[0]).astype(int)  # a tie goes to the segment before the vertex
+    k = np.arange(len(points))
+    along = ab[after, k] / np.sqrt(length2[after, k])[:, None] * np.where(after == 1, 1.0, -1.0)[:, None]
+    return d[after, k], foot[after, k], along  # ``along``: the way the contour runs
 
 
 def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: MatchSpec, iterations: int = 6):

@@ -170,11 +170,13 @@ class DistanceGrids:
 
     def distance(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Distance (mm, +-0.7 mm) from points (k, 2) to the contours of ``rows`` (k,)."""
+        shape = self.shape[rows]
         ij = np.rint((points - self.origin[rows]) / self.cell_mm).astype(int)
-        inside = np.all((ij >= 0) & (ij < self.shape[rows]), axis=1)
-        ij = np.clip(ij, 0, self.shape[rows] - 1)
-        d = self.values[self.base[rows] + ij[:, 0] * self.shape[rows, 1] + ij[:, 1]] * 0.1
-        return np.where(inside, d, np.inf)
+        inside = ((ij >= 0) & (ij < shape)).all(axis=1)
+        np.clip(ij, 0, shape - 1, out=ij)
+        d = self.values[self.base[rows] + ij[:, 0] * shape[:, 1] + ij[:, 1]] * 0.1
+        d[~inside] = np.inf
+        return d
 
 
 def match(sig: Signature, index: ModelIndex, spec: MatchSpec | None = None) -> MatchResult:
@@ -196,6 +198,18 @@ def match(sig: Signature, index: ModelIndex, spec: MatchSpec | None = None) -> M
 
 #: P1 is tried at every START_STRIDE-th contour sample; the refinement recovers the rest.
 START_STRIDE = 2
+#: The size gate: a model is searched only where the extremes' distances fit its size (below
+#: its diameter, and across the fingers about its narrowest caliper width or above). A coarse,
+#: cheap cut, so a loose one, by these two slacks beyond ``invariant_tol_mm``. Two contacts on
+#: opposite sides are not a caliper pair when one sits on a rounded corner, below the flat's
+#: line: on the zoo a grasp of mesh-731 (a rounded block 52.4 mm across at its narrowest)
+#: measured 49.1 mm (0.94 of it) with its points on the contour to 0.14 mm RMS. And at
+#: ``--noise high`` the extremes' distances exceeded the true model's diameter by up to 3.7 mm
+#: (the 80 mm cylinder read 82.6: a reconstruction's ends are its least sure points). Each time
+#: the right model was skipped in every grasp. Looser costs time: at 1,000 models (``harness
+#: bench --only match``) these two took a query from 67 to 86 ms.
+WIDTH_SLACK = 0.05
+DIAMETER_SLACK_MM = 3.0
 #: Longest f1 portion the search handles (samples of ``spacing_mm``); the chord table's depth.
 MAX_ARC_SAMPLES = 96
 
@@ -248,11 +262,12 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.nd
         return np.zeros((0, 4))
     c12 = np.linalg.norm(sig.extremes[1] - sig.extremes[0])
     starts = np.arange(0, index._stack.shape[1], START_STRIDE)
-    # the fingers press across the object, so the extremes' cross distances lie between the
-    # model's narrowest caliper width and its diameter: models outside that range are skipped
+    # the fingers press across the object, so the extremes' cross distances lie below the
+    # model's diameter and about its narrowest caliper width or above: models outside that
+    # range are skipped (``WIDTH_SLACK``, ``DIAMETER_SLACK_MM``)
     across = sig.invariants[1:5]
-    candidates = np.flatnonzero((index._diameter + spec.invariant_tol_mm >= sig.invariants.max())
-                                & (index._width - spec.invariant_tol_mm <= across.max()))
+    candidates = np.flatnonzero((index._diameter + spec.invariant_tol_mm + DIAMETER_SLACK_MM >= sig.invariants.max())
+                                & ((1 - WIDTH_SLACK) * index._width - spec.invariant_tol_mm <= across.max()))
     err = np.abs(index._chords[lo - 1:hi][:, candidates].astype(np.int32) - int(round(100 * c12)))
     k = np.argmin(err, axis=0)  # (rows, starts): the best offset, in 0.01 mm
     e = np.take_along_axis(err, k[None], axis=0)[0] * 0.01
@@ -279,8 +294,9 @@ def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarr
     a = sig.extremes[1] - sig.extremes[0]
     origin = stack[rows, i]
     b = stack[rows, j] - origin
-    angle = np.arctan2(b[:, 1], b[:, 0]) - np.arctan2(a[1], a[0])
-    c, s = np.cos(angle), np.sin(angle)
+    norms = np.hypot(b[:, 0], b[:, 1]) * np.hypot(a[0], a[1])  # the turn taking a onto b, without trig
+    c = (a[0] * b[:, 0] + a[1] * b[:, 1]) / norms
+    s = (a[0] * b[:, 1] - a[1] * b[:, 0]) / norms
     keep = np.arange(len(rows))
     miss = np.zeros(len(rows))
     for p in sig.extremes[2:]:

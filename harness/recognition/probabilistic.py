@@ -15,13 +15,14 @@ import numpy as np
 
 from harness.recognition.likelihood import best_placements, placement_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
+from harness.recognition.normals import MeasuredNormals
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
 from harness.recognition.signature import Signature
 from harness.spec import MatchSpec
 
 
 def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
-             normals: tuple[np.ndarray, np.ndarray] | None = None, turn_deg: float | None = None) -> GraspEvidence:
+             normals: MeasuredNormals | None = None, turn_deg: float | None = None) -> GraspEvidence:
     """What one grasp says about every model (``normals``: see ``likelihood.best_placements``;
     ``turn_deg``: how far the object was turned for this grasp, see ``turn_consistent``)."""
     placements = best_placements(sig, scales, index, spec, normals)
