@@ -133,9 +133,7 @@ class SimHand(Hand):
         moving = np.flatnonzero(profile.axis_s > 0)
         n = math.ceil(profile.duration_s / dt - 1e-9)
         positions, velocities = profile.sampled(dt * np.arange(1, n + 1))
-        for q, qd in zip(positions, velocities):
-            self.world.command(q, qd, axes=moving)
-            self._step(1)
+        self.world.follow(positions, velocities, moving, self._substep)
         self.world.command(targets_deg)
         self._setpoint = np.array(targets_deg, dtype=float)
         self._step(self.spec.sim.settle_substeps)
@@ -173,9 +171,16 @@ class SimHand(Hand):
 
     def _step(self, n: int) -> None:
         for _ in range(n):
-            self.world.step(1)
-            if self.object is not None:
-                self.world.balance_contacts(self.object.body)
-            self._speed = self.world.fastest_joint_deg_s()
-            self._max_speed = max(self._max_speed, self._speed)
-        self.substeps += n
+            self._substep()
+
+    def _substep(self) -> None:
+        """One physics substep, the pads' stiffness shared among the contact's points, and the
+        joints' speed measured."""
+        world = self.world
+        world.step(1)
+        if self.object is not None:
+            world.balance_contacts(self.object.body)
+        self._speed = world.fastest_joint_deg_s()
+        if self._speed > self._max_speed:
+            self._max_speed = self._speed
+        self.substeps += 1

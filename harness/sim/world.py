@@ -104,6 +104,20 @@ class World:
             physicsClientId=self.client,
         )
 
+    def follow(self, q_deg: np.ndarray, qd_deg_s: np.ndarray, axes, step) -> None:
+        """Setpoints (n, 7) for ``axes``, one row per substep, with ``step()`` after each: a
+        move's profile, as ``command`` row by row but converted once for the whole move (this
+        runs at every substep, and the conversions were a tenth of a trial's Python time)."""
+        axes = np.asarray(axes, dtype=int)
+        joints = [self.axis_joints[i] for i in axes]
+        forces, gains = self.torques[axes].tolist(), [self.sim.position_gain] * len(axes)
+        for q, qd in zip(np.radians(np.asarray(q_deg)[:, axes]).tolist(), np.radians(np.asarray(qd_deg_s)[:, axes]).tolist()):
+            if self.powered:
+                pb.setJointMotorControlArray(self.hand, joints, pb.POSITION_CONTROL, targetPositions=q,
+                                             targetVelocities=qd, forces=forces, positionGains=gains,
+                                             physicsClientId=self.client)
+            step()
+
     def power(self, on: bool) -> None:
         """Powered off, the servos exert nothing: the fingers go limp as on the real hand."""
         self.powered = on
