@@ -22,8 +22,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.special import gammaln
 
-from harness.recognition.normals import MeasuredNormals
 from harness.recognition.match import ModelIndex, _apply, _invariant_hits, _shortlist, _two_point_transform
+from harness.recognition.normals import MeasuredNormals
 from harness.recognition.signature import Signature
 from harness.spec import MatchSpec
 
