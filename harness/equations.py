@@ -91,6 +91,8 @@ def worst_friction_angles(n1: np.ndarray, n2: np.ndarray, q1: np.ndarray, q2: np
     Table II ellipse at seed 4 turn on to the workspace limit, where it slid down onto the
     proximal pads.)"""
     bare = loaded_friction_angles(n1, n2, q1, q2, squeeze_n, 0.0)
+    if weight_n == 0.0:
+        return bare
     loaded = loaded_friction_angles(n1, n2, q1, q2, squeeze_n, weight_n)
     return max(bare[0], loaded[0]), max(bare[1], loaded[1])
 

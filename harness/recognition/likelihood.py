@@ -60,7 +60,7 @@ def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> float:
 
 def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
                     spec: MatchSpec, normals: MeasuredNormals | None = None,
-                    only: frozenset[str] | None = None) -> dict[str, Placement]:
+                    only: frozenset[str] | None = None, hits: np.ndarray | None = None) -> dict[str, Placement]:
     """Per model name, its highest-likelihood placement among the invariant index's candidates.
     ``normals``: the measured outward normals of curve1 and curve2 and their scales
     (``normals.object_normals``); each point's normal, against the model's where the point
@@ -70,11 +70,15 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
     tolerances ``SECOND_LOOK_WIDEN`` times wider and no shortlist cap: a model that another grasp
     of the object placed well deserves its best placement here too, not the penalty for one the
     filter dropped (on the zoo the filter missed the right model in 20 of 249 grasps, 15 of them
-    grasps of 9-19 points, whose extremes are the least sure)."""
+    grasps of 9-19 points, whose extremes are the least sure). ``hits``: this grasp's
+    ``wide_hits``, when the caller has them already."""
     if not index.contours:
         return {}
     sigma = np.concatenate(scales)
-    hits = wide_hits(sig, scales, index, spec) if only is not None else _invariant_hits(sig, index, _filter_spec(spec, sigma))
+    if only is None:
+        hits = _invariant_hits(sig, index, _filter_spec(spec, sigma))
+    elif hits is None:
+        hits = wide_hits(sig, scales, index, spec)
     shortlist_spec = _wide(spec)
     if only is not None:
         rows = np.flatnonzero([name in only for name in index.names])

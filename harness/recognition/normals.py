@@ -19,9 +19,9 @@ counted as a misfit of every model, the right one too.
 
 from __future__ import annotations
 
-import numpy as np
-
 from dataclasses import dataclass
+
+import numpy as np
 
 from harness.recognition.reconstruct import Reconstruction, TrialSteps
 from harness.recognition.uncertainty import arc_bins

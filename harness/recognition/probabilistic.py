@@ -30,10 +30,20 @@ def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Model
 
 
 def decide(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> Posterior:
-    return fuse(turn_consistent(second_look(evidences, index, spec), index, spec), index.models, spec)
+    hits = _wide_hits(evidences, index, spec)
+    return fuse(turn_consistent(second_look(evidences, index, spec, hits), index, spec, hits), index.models, spec)
 
 
-def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
+def _wide_hits(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[np.ndarray | None]:
+    """Each grasp's ``wide_hits`` (None for a grasp without its source), once for both the second
+    look and the turn-consistent placements; none for a single grasp, which needs neither."""
+    if len(evidences) < 2:
+        return [None] * len(evidences)
+    return [None if e.source is None else wide_hits(*e.source[:2], index, spec) for e in evidences]
+
+
+def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec,
+                    hits: list[np.ndarray | None] | None = None) -> list[GraspEvidence]:
     """Each model's placements made to agree with how the object was turned between grasps.
 
     Every grasp places each model on its own; but the experimenter turned the object by a known
@@ -46,12 +56,13 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     index row: a turned object is not mirrored), a grasp where none fits counts as one where the
     model was not placed; the reference with the highest total wins. A symmetric model (a
     circle) fits at any rotation, so it loses nothing. Off when a grasp's turn is unknown or the
-    tolerance is 0."""
+    tolerance is 0. ``hits``: each grasp's ``wide_hits``, if the caller has them."""
     tolerance = np.radians(spec.turn_tolerance_deg)
     if len(evidences) < 2 or tolerance <= 0 or any(e.turn_deg is None or e.source is None for e in evidences):
         return evidences
     placements = [dict(e.placements) for e in evidences]
-    hits = [wide_hits(*e.source[:2], index, spec) for e in evidences]  # each grasp's, for every model
+    if hits is None or any(h is None for h in hits):
+        hits = [wide_hits(*e.source[:2], index, spec) for e in evidences]  # each grasp's, for every model
     for name in sorted({n for e in evidences for n in e.placements}):
         chosen = _consistent_set(name, evidences, hits, index, spec, tolerance)
         for k, placed in enumerate(chosen):
@@ -85,21 +96,24 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
     return best
 
 
-def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
+def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec,
+                hits: list[np.ndarray | None] | None = None) -> list[GraspEvidence]:
     """Each grasp's evidence with a placement of every model some other grasp placed (searched
     for those models alone, ``best_placements(only=...)``), where the filter found none. The
     fused posterior then weighs each model by its fit in every grasp instead of charging it
-    ``missing_penalty`` where the fast filter, tuned for speed on a large catalogue, dropped it."""
+    ``missing_penalty`` where the fast filter, tuned for speed on a large catalogue, dropped it.
+    ``hits``: each grasp's ``wide_hits``, if the caller has them."""
     if len(evidences) < 2:
         return evidences
     placed = frozenset(n for e in evidences for n in e.placements)
     out = []
-    for e in evidences:
+    for k, e in enumerate(evidences):
         missing = placed - set(e.placements)
         if not missing or e.source is None:
             out.append(e)
             continue
-        found = best_placements(*e.source[:2], index, spec, e.source[2], only=missing)
+        found = best_placements(*e.source[:2], index, spec, e.source[2], only=missing,
+                                hits=None if hits is None else hits[k])
         out.append(replace(e, placements={**e.placements, **found}))
     return out
 

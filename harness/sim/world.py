@@ -93,16 +93,9 @@ class World:
         """Position (and velocity) setpoints for the seven axes, or for ``axes`` only (the others
         keep theirs); the servos run during ``step``. The velocity is the profile's, fed forward
         so the joint follows the setpoint without lag."""
-        if not self.powered:
-            return
-        axes = np.arange(sdh2.N_AXES) if axes is None else np.asarray(axes, dtype=int)
-        velocities = np.zeros(sdh2.N_AXES) if qd_deg_s is None else np.radians(qd_deg_s)
-        pb.setJointMotorControlArray(
-            self.hand, [self.axis_joints[i] for i in axes], pb.POSITION_CONTROL,
-            targetPositions=np.radians(np.asarray(q_deg)[axes]).tolist(), targetVelocities=velocities[axes].tolist(),
-            forces=self.torques[axes].tolist(), positionGains=[self.sim.position_gain] * len(axes),
-            physicsClientId=self.client,
-        )
+        axes = np.arange(sdh2.N_AXES) if axes is None else axes
+        velocities = np.zeros(sdh2.N_AXES) if qd_deg_s is None else qd_deg_s
+        self.follow(np.asarray(q_deg)[None], np.asarray(velocities)[None], axes, lambda: None)
 
     def follow(self, q_deg: np.ndarray, qd_deg_s: np.ndarray, axes, step) -> None:
         """Setpoints (n, 7) for ``axes``, one row per substep, with ``step()`` after each: a
