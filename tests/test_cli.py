@@ -54,6 +54,18 @@ def test_bad_names_give_one_line_and_a_non_zero_exit(capsys, argv, message):
     assert len(lines) == 1 and lines[0].startswith("harness: error:") and message in lines[0]
 
 
+@pytest.mark.parametrize("argv", [
+    ("trial", "--object", "cyllinder"),
+    ("trial", "--object", "cylinder", "--set", "manipulation.weight_n=nan"),
+    ("grasp", "--object", "cyllinder"),
+])
+def test_a_refused_command_leaves_no_new_database_behind(capsys, tmp_path, argv):
+    target = tmp_path / "fresh.sqlite"
+    status, out, err = run_cli(capsys, *argv, "--db", str(target))
+    assert status != 0 and out == "" and len(err.strip().splitlines()) == 1
+    assert not target.exists()
+
+
 @pytest.mark.parametrize("rows, message", [
     ("0,0\n10,0\n10,10\n0,10\n0,40\n", "not closed"),
     ("0,0\n10,10\n10,0\n0,10\n0,0\n", "intersects itself"),

@@ -56,14 +56,24 @@ def object_options(f):
 
 
 def model_for(db_path, object_name: str | None, object_file: str | None):
-    """The object to use: an enrolled model by name, or a contour file that is not enrolled."""
+    """The object to use: an enrolled model by name, or a contour file that is not enrolled.
+
+    A database that does not exist yet would be created holding the built-in models, so a name
+    is looked up among those first: a misspelt object then leaves no new file behind."""
     from harness.catalog import get_model
-    from harness.db import open_db
+    from harness.db import open_db, resolve_path
     from harness.recognition.contour_file import model_from_file
+    from harness.recognition.models import builtin_models, not_found
 
     if (object_name is None) == (object_file is None):
         raise click.UsageError("give exactly one of --object NAME or --object-file FILE")
-    return get_model(open_db(db_path), object_name) if object_file is None else model_from_file(object_file)
+    if object_file is not None:
+        return model_from_file(object_file)
+    if not resolve_path(db_path).exists():
+        builtin = builtin_models()
+        if object_name not in builtin:
+            raise not_found(object_name, list(builtin))
+    return get_model(open_db(db_path), object_name)
 
 
 #: Flags that set one trial-spec value each (``--set`` reaches every other one).

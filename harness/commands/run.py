@@ -67,9 +67,9 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     from harness.watch import recording
 
     options = _hand_options(backend, connection, faults, gui, stay_open)  # flags first: nothing opened yet
-    model = model_for(db_path, object_name, object_file)
     spec = spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
-                     rho=rho, force=force, mu=mu, estimator=estimator, matcher=matcher)
+                     rho=rho, force=force, mu=mu, estimator=estimator, matcher=matcher)  # before the db is opened
+    model = model_for(db_path, object_name, object_file)
     db = open_db(db_path)
     status = exit_codes.OK
     interrupt.check()
@@ -158,8 +158,8 @@ def grasp(object_name: str | None, object_file: str | None, backend: str, seed: 
     from harness.grasp import grasp_report, run_grasp
     from harness.session import open_hand, resolve_spec
 
-    model = model_for(db_path, object_name, object_file)
     spec = resolve_spec(config_path)
+    model = model_for(db_path, object_name, object_file)
     with open_hand(backend, spec, seed, **_hand_options(backend, connection, (), gui)) as hand:
         result = run_grasp(hand, model, spec)
     report = {"object": model.name, "backend": backend, "seed": seed, **grasp_report(result)}
