@@ -50,6 +50,10 @@ class RayTactile:
         self.n_rays = len(self.points)
         self.dead = rng.random(self.n_rays) < spec.dead_cell_fraction
         self.rays_cast = 0  # of the last frame, for the benchmark
+        # where each ray's value goes in one buffer holding all six matrices, and each matrix's slice
+        offsets = np.cumsum([0] + [pad.rows * pad.cols for pad in PADS])
+        self.slot = self.texel + offsets[:-1][self.pad_of_ray]
+        self.matrix_slices = [(slice(a, b), (pad.rows, pad.cols)) for a, b, pad in zip(offsets[:-1], offsets[1:], PADS)]
 
     # -- geometry -----------------------------------------------------------------------------
     def ray_segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -121,11 +125,6 @@ class RayTactile:
         counts = counts + self.rng.normal(0.0, spec.noise_counts, self.n_rays) if spec.noise_counts > 0 else counts
         counts = np.clip(np.rint(counts), 0, spec.max_value)
         counts[(counts < spec.threshold_counts) | self.dead] = 0
-        out, start = [], 0
-        for i, pad in enumerate(PADS):
-            matrix = np.zeros(pad.rows * pad.cols, dtype=np.uint16)
-            n = pad.live_cells
-            matrix[self.texel[start:start + n]] = counts[start:start + n]
-            out.append(matrix.reshape(pad.rows, pad.cols))
-            start += n
-        return out
+        buffer = np.zeros(self.matrix_slices[-1][0].stop, dtype=np.uint16)
+        buffer[self.slot] = counts
+        return [buffer[cells].reshape(shape) for cells, shape in self.matrix_slices]
