@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from harness import kinematics, sdh2
+from harness.dead_cells import DeadCells
 from harness.errors import GraspError, HandLimitError
 from harness.motion import move_time_s
 from harness.spec import GraspSpec, SensorSpec
@@ -156,6 +157,7 @@ class Hand(ABC):
         self.sensor = sensor or SensorSpec()
         self.limits = limits or HandLimits()
         self.clock = HandClock()
+        self.dead_cells = DeadCells(self.sensor.threshold_counts)
         self.velocity_deg_s = np.full(sdh2.N_AXES, sdh2.DEFAULT_VELOCITY_DEG_S)
         #: The fastest velocity any move has commanded (deg/s), beside what the backend measured.
         self.max_commanded_deg_s = 0.0
@@ -202,7 +204,13 @@ class Hand(ABC):
         values, time_s = self._read_tactile_values()
         poses = kinematics.pad_link_poses(self.joint_angles())
         self.clock.add_frame(self.sensor.frame_rate_hz)
-        return summarise(values, self.sensor, poses, time_s)
+        repaired = self.dead_cells.repair(values)
+        frame = summarise(repaired, self.sensor, poses, time_s)
+        if repaired is values:
+            return frame
+        # the summary is of the filled cells; the frame keeps what the pads sent
+        return TactileFrame(tuple(replace(r, values=np.where(r.layout.live_mask, v, 0).astype(np.uint16))
+                                  for r, v in zip(frame.pads, values)), frame.time_s)
 
     def contact_points(self, frame: TactileFrame | None = None) -> ContactPair:
         """P1 (finger 0) and P2 (finger 2) in finger 0's base frame, from a tactile frame."""
