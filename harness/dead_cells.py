@@ -42,6 +42,16 @@ class DeadCells:
         """The pad's cells taken as dead now, (rows, cols) bool."""
         return self.strikes[pad] >= STRIKES
 
+    def found(self) -> dict[str, list[list[int]]]:
+        """The cells taken as dead now, as [row, column] per pad name (pads without any left
+        out): what a trial reports, so a user learns that a pad has cells to be looked at."""
+        out = {}
+        for i, layout in enumerate(self.layouts):
+            cells = np.argwhere(self.dead(i))
+            if len(cells):
+                out[layout.name] = cells.tolist()
+        return out
+
     def repair(self, values: list[np.ndarray]) -> list[np.ndarray]:
         """Learn from this frame, then return it with the dead cells filled (the same list
         object when no cell is dead, so a healthy pad costs nothing)."""

@@ -106,6 +106,8 @@ class TrialRecord:
     hand_model_s: float = 0.0
     commanded_velocity_deg_s: float = 0.0
     max_joint_speed_deg_s: float | None = None
+    #: Pad name -> [row, column] of the cells the pads' frames showed dead (``harness.dead_cells``).
+    dead_cells: dict[str, list[list[int]]] = field(default_factory=dict)
     interrupted: bool = False  # Ctrl-C: the caller stores the record, then stops
 
     @property
@@ -178,6 +180,7 @@ def _finish(record: TrialRecord, hand: Hand, start: float, clock0: tuple[float, 
     record.hand_model_s = hand.clock.hand_s - clock0[1]
     record.commanded_velocity_deg_s = hand.max_commanded_deg_s
     record.max_joint_speed_deg_s = hand.max_joint_speed_deg_s
+    record.dead_cells = hand.dead_cells.found()
 
 
 def _release(hand: Hand, spec: TrialSpec) -> None:
@@ -469,6 +472,7 @@ def summary(record: TrialRecord) -> dict:
         "commanded_velocity_deg_s": round(record.commanded_velocity_deg_s, 3),
         "max_joint_speed_deg_s": (None if record.max_joint_speed_deg_s is None
                                   else round(record.max_joint_speed_deg_s, 3)),
+        "dead_cells": record.dead_cells,
     }
     if alpha.size and all(t is not None for t in truth):
         true_alpha = np.unwrap(np.array([t[2] for t in truth]))

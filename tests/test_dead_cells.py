@@ -98,3 +98,26 @@ def test_a_hand_reports_the_contact_of_the_filled_frame_and_stores_the_raw_one(d
     reading = frame.pads[DISTAL]
     assert reading.values[dead_row, 2] == 0
     assert reading.centroid_rc[0] == pytest.approx(healthy.centroid_rc[0], abs=0.05)
+
+
+def test_the_cells_a_simulated_trial_reports_dead_are_the_seeded_dead_cells_under_its_contacts():
+    """Judged against the simulator's own dead-cell draw (which the detector never reads): every
+    cell reported is one the sim killed, and a trial over a pad with dead cells finds some."""
+    from dataclasses import replace
+
+    from harness.recognition.models import find_builtin
+    from harness.sim.hand import SimHand
+    from harness.spec import TrialSpec
+    from harness.trial import run_trial
+
+    base = TrialSpec()
+    spec = replace(base, sensor=replace(base.sensor, dead_cell_fraction=0.05),
+                   manipulation=replace(base.manipulation, cycles=1)).validate()
+    with SimHand(spec, seed=3) as hand:
+        record = run_trial(hand, find_builtin("cylinder"), spec, 3)
+        rays = hand.tactile
+        seeded = {(PADS[p].name, int(r), int(c)) for p, (r, c) in
+                  zip(rays.pad_of_ray[rays.dead], np.concatenate([pad.cell_rc for pad in PADS])[rays.dead])}
+    assert record.status == "ok"
+    reported = {(pad, r, c) for pad, cells in record.dead_cells.items() for r, c in cells}
+    assert reported and reported <= seeded

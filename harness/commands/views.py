@@ -29,10 +29,18 @@ def trial_rows(r: dict, where) -> list[tuple[str, str]]:
         if r.get("reconstruction_rms_mm") is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))
     rows.append(("time", _time(r)))
+    if r.get("dead_cells"):
+        rows.append(("dead cells", _dead_cells(r["dead_cells"])))
     rows.append(("stored", f"trial {r['trial_id']} in {where}"))
     if r.get("picture"):
         rows.append(("picture", r["picture"]))
     return rows
+
+
+def _dead_cells(found: dict) -> str:
+    """'finger0_distal row 5 col 2; ...': the cells the frames showed dead, filled in for the
+    contact estimate (``harness.dead_cells``)."""
+    return "; ".join(f"{pad} " + ", ".join(f"row {r} col {c}" for r, c in cells) for pad, cells in found.items())
 
 
 def _time(r: dict) -> str:
