@@ -37,6 +37,7 @@ class DeadCells:
         self.layouts = layouts
         self.strong = STRONG_THRESHOLDS * max(threshold_counts, 1.0)
         self.strikes = [np.zeros((p.rows, p.cols), dtype=int) for p in layouts]
+        self.suspects = [False] * len(layouts)  # per pad: any strikes at all (skips idle pads)
 
     def dead(self, pad: int) -> np.ndarray:
         """The pad's cells taken as dead now, (rows, cols) bool."""
@@ -54,34 +55,34 @@ class DeadCells:
 
     def repair(self, values: list[np.ndarray]) -> list[np.ndarray]:
         """Learn from this frame, then return it with the dead cells filled (the same list
-        object when no cell is dead, so a healthy pad costs nothing)."""
-        out = list(values)
-        changed = False
+        object when no cell is dead, so a healthy pad costs nothing). Runs at every frame."""
+        out = None
         for i, (layout, v) in enumerate(zip(self.layouts, values)):
-            if not v.any() and not self.strikes[i].any():
-                continue
-            self._learn(i, layout, v)
-            dead = self.dead(i)
-            if dead.any():
-                out[i] = _filled(v, dead & layout.live_mask, layout.live_mask & ~dead)
-                changed = True
-        return out if changed else values
+            if self._learn(i, layout, v):
+                out = list(values) if out is None else out
+                dead = self.dead(i)
+                out[i] = _filled(v, dead, layout.live_mask & ~dead)
+        return values if out is None else out
 
-    def _learn(self, i: int, layout: PadLayout, v: np.ndarray) -> None:
-        live = layout.live_mask
-        pressed = live & (v >= self.strong)
-        hole = live & (v == 0) & (_both(pressed, axis=0) | _both(pressed, axis=1))
+    def _learn(self, i: int, layout: PadLayout, v: np.ndarray) -> bool:
+        """Count this frame's holes under a contact; True when the pad has dead cells now."""
         strikes = self.strikes[i]
-        strikes[hole] += 1
+        pressed = layout.live_mask & (v >= self.strong)
+        if pressed.any():
+            strikes[(v == 0) & layout.live_mask & _between(pressed)] += 1
+        elif not self.suspects[i]:
+            return False
         strikes[v > 0] = 0  # it reads: it is not dead (or no longer)
+        self.suspects[i] = bool(strikes.any())
+        return self.suspects[i] and bool((strikes >= STRIKES).any())
 
 
-def _both(mask: np.ndarray, axis: int) -> np.ndarray:
-    """Where both neighbours along ``axis`` are set (False at the border)."""
-    padded = np.pad(mask, [(1, 1) if a == axis else (0, 0) for a in range(2)])
-    if axis == 0:
-        return padded[:-2, :] & padded[2:, :]
-    return padded[:, :-2] & padded[:, 2:]
+def _between(mask: np.ndarray) -> np.ndarray:
+    """Where both neighbours on one line, along the pad (rows) or across it (columns), are set."""
+    out = np.zeros_like(mask)
+    out[1:-1] = mask[:-2] & mask[2:]
+    out[:, 1:-1] |= mask[:, :-2] & mask[:, 2:]
+    return out
 
 
 def _filled(v: np.ndarray, holes: np.ndarray, donors: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ from harness.dead_cells import DeadCells
 from harness.errors import GraspError, HandLimitError
 from harness.motion import move_time_s
 from harness.spec import GraspSpec, SensorSpec
-from harness.tactile import PadReading, TactileFrame, summarise
+from harness.tactile import PadReading, TactileFrame, live_values, summarise
 
 log = logging.getLogger(__name__)
 
@@ -209,8 +209,8 @@ class Hand(ABC):
         if repaired is values:
             return frame
         # the summary is of the filled cells; the frame keeps what the pads sent
-        return TactileFrame(tuple(replace(r, values=np.where(r.layout.live_mask, v, 0).astype(np.uint16))
-                                  for r, v in zip(frame.pads, values)), frame.time_s)
+        return TactileFrame(tuple(replace(r, values=live_values(r.layout, v)) for r, v in zip(frame.pads, values)),
+                            frame.time_s)
 
     def contact_points(self, frame: TactileFrame | None = None) -> ContactPair:
         """P1 (finger 0) and P2 (finger 2) in finger 0's base frame, from a tactile frame."""

@@ -76,12 +76,17 @@ class TactileFrame:
         return [reading.values for reading in self.pads]
 
 
+def live_values(layout: PadLayout, values: np.ndarray) -> np.ndarray:
+    """A pad's values with its non-live cells at 0, as uint16 (what a reading keeps)."""
+    return np.where(layout.live_mask, values, 0).astype(np.uint16)
+
+
 def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
                   link_pose: np.ndarray | None = None) -> PadReading:
     """Summarise one pad's (rows, cols) values; ``link_pose`` is the link's 4x4 palm transform."""
     if not np.any(values):
         return PadReading(layout, np.zeros(values.shape, np.uint16), 0.0, None, None, None, None, None, None, 0.0)
-    values = np.where(layout.live_mask, values, 0).astype(np.uint16)
+    values = live_values(layout, values)
     total = float(values.sum(dtype=np.int64))
     force = total / sensor.counts_per_newton
     if total <= 0.0:
