@@ -161,11 +161,11 @@ def bench_nightly(seeds: int = 2) -> dict[str, float]:
     import tempfile
     from pathlib import Path
 
-    from harness.db import open_db
     from harness.nightly.executors import execute
     from harness.nightly.jobs import plan
     from harness.recognition.models import builtin_models
     from harness.runner import store_outcome
+    from harness.storage.db import open_db
 
     spec = TrialSpec()
     jobs = plan([builtin_models()[n] for n in ("cylinder", "ellipse", "object-1")], seeds, ["default"], spec)

@@ -38,7 +38,7 @@ def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = Non
     """Every method on every ok sim trial (or those given) of ``db``; nothing is stored."""
     from harness.recognize import recognize_steps
     from harness.spec import MatchSpec
-    from harness.store import load_trial
+    from harness.storage.store import load_trial
 
     ids = trial_ids or [r["id"] for r in db.query("select id from trials where status = 'ok' order by id")]
     rows = []
@@ -63,11 +63,11 @@ def compare_methods(db: sqlite_utils.Database, trial_ids: list[int] | None = Non
 def _strict_paper(db, steps: TrialSteps, name: str, contour_mm) -> dict[str, Any]:
     """``paper`` with eqs. 9-16 taken strictly (no tangent case): what it was before, for the
     before/after of the fallback fraction."""
-    from harness.catalog import model_index
     from harness.recognition.match import match
     from harness.recognition.reconstruct import reconstruction_rms
     from harness.recognition.signature import signature
     from harness.spec import MatchSpec
+    from harness.storage.catalog import model_index
 
     spec = MatchSpec(method="paper")
     recon = reconstruct(steps, "paper", tangent_tolerance=0.0)
@@ -117,12 +117,12 @@ def bench_methods(table_ii_seeds: int = 3, other_seeds: int = 2) -> dict[str, An
     import tempfile
     from pathlib import Path
 
-    from harness.catalog import add_model
-    from harness.db import open_db
     from harness.recognition.enroll import from_shape
     from harness.recognition.models import find_builtin
     from harness.runner import run_and_store
     from harness.spec import TrialSpec
+    from harness.storage.catalog import add_model
+    from harness.storage.db import open_db
 
     spec = TrialSpec()
     with tempfile.TemporaryDirectory() as scratch:
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> None:
     import json
     import sys
 
-    from harness.db import open_db
+    from harness.storage.db import open_db
 
     args = sys.argv[1:] if argv is None else argv
     print(json.dumps(compare_methods(open_db(args[0]), [int(a) for a in args[1:]] or None), indent=1))

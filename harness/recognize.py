@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 import sqlite_utils
 
-from harness.catalog import model_index
 from harness.errors import HarnessError
 from harness.recognition import probabilistic
 from harness.recognition.match import MatchResult, match
@@ -20,6 +19,7 @@ from harness.recognition.reconstruct import TrialSteps, reconstruct, reconstruct
 from harness.recognition.signature import signature
 from harness.recognition.uncertainty import point_scales
 from harness.spec import MatchSpec, SensorSpec, build
+from harness.storage.catalog import model_index
 
 #: A trial shorter than this has too little boundary to reconstruct.
 MIN_STEPS = 10
@@ -110,7 +110,7 @@ def public(result: dict[str, Any]) -> dict[str, Any]:
 
 def recognize_stored(db: sqlite_utils.Database, trial_id: int, spec: MatchSpec, method: str | None = None) -> dict:
     """Re-run reconstruction and matching on a stored trial (no hand involved) and store it."""
-    from harness.store import load_trial
+    from harness.storage.store import load_trial
 
     trial = load_trial(db, trial_id)
     result = recognize_steps(db, trial["steps"], spec, method, trial["object_contour"], _sensor(trial))
@@ -142,7 +142,7 @@ def _sensor(trial: dict) -> SensorSpec:
 
 def episode_trials(db: sqlite_utils.Database, episode_id: int) -> list[dict]:
     """The episode's trials that ended ok with enough steps, in grasp order (steps loaded)."""
-    from harness.store import load_trial
+    from harness.storage.store import load_trial
 
     if not db["episodes"].count_where("id = ?", [episode_id]):
         raise HarnessError(f"no episode {episode_id} in the database")

@@ -15,7 +15,7 @@ from harness.coverage import contour_coverage
 from harness.recognize import MIN_STEPS, public, recognize_steps, store_result
 from harness.session import open_hand
 from harness.spec import TrialSpec
-from harness.store import save_trial
+from harness.storage.store import save_trial
 from harness.trial import StepRecord, TrialRecord, run_trial, summary
 
 

@@ -25,8 +25,6 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from harness.catalog import add_model, all_contours, model_names
-from harness.db import open_db
 from harness.episode import grasp_seed, new_episode, run_grasp
 from harness.nightly.executors import run_local
 from harness.nightly.jobs import TrialJob
@@ -39,7 +37,9 @@ from harness.recognition.zoo import load_zoo
 from harness.recognize import MIN_STEPS
 from harness.session import resolve_spec
 from harness.spec import MatchSpec
-from harness.store import load_trial, save_trial
+from harness.storage.catalog import add_model, all_contours, model_names
+from harness.storage.db import open_db
+from harness.storage.store import load_trial, save_trial
 from harness.trial import TrialRecord
 
 TABLE_II = ("cylinder", "ellipse", "object-1")

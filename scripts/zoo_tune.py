@@ -19,8 +19,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.catalog import all_contours
-from harness.db import open_db
 from harness.recognition import likelihood
 from harness.recognition.likelihood import Placement, best_placements, tempered_log_likelihood
 from harness.recognition.match import ModelIndex
@@ -30,7 +28,9 @@ from harness.recognition.signature import signature
 from harness.recognition.uncertainty import bin_spread_mm, localisation_mm, point_scales
 from harness.recognize import MIN_STEPS, _reconstruction, _sensor
 from harness.spec import MatchSpec
-from harness.store import load_trial
+from harness.storage.catalog import all_contours
+from harness.storage.db import open_db
+from harness.storage.store import load_trial
 from harness.zoo_bench import score_rows
 
 

@@ -1,7 +1,7 @@
 """A short sim trial stored in a database of its own: what export, replay and video tests read."""
 
-from harness.db import open_db
-from harness.store import load_trial
+from harness.storage.db import open_db
+from harness.storage.store import load_trial
 
 
 def store_short_trial(path, object_name: str, seed: int, cycles: int = 1) -> dict:

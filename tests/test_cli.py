@@ -3,8 +3,8 @@
 import json
 
 import pytest
-
 from conftest import run_cli
+
 from harness.cli import cli
 
 
@@ -104,8 +104,8 @@ def test_estimator_paper_reports_eq_8s_alpha_and_rolling_the_rolling_one(capsys)
     assert rolling["alpha_error_rms_deg"] == rolling["alpha_rolling_error_rms_deg"] != paper["alpha_error_rms_deg"]
     status, out, _ = run_cli(capsys, "show", str(paper["trial_id"]))
     assert "rotation (eq. 8)" in out and f"{paper['alpha_min_deg']:+.1f} deg" in out
-    from harness.db import open_db
     from harness.report.collect import alpha_track
+    from harness.storage.db import open_db
     assert alpha_track(open_db(), paper["trial_id"]).reported == "paper"
     assert alpha_track(open_db(), rolling["trial_id"]).reported == "rolling"
 

@@ -14,9 +14,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from harness.cli import main
-from harness.db import open_db
 from harness.recognition.shapes import SHAPES
 from harness.spec import TrialSpec
+from harness.storage.db import open_db
 
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 

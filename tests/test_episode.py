@@ -2,15 +2,14 @@
 
 import json
 
-import pytest
-
 from conftest import run_cli
+
 from harness import episode as episodes
-from harness.db import open_db
 from harness.recognition.models import find_builtin
 from harness.recognize import presented_turn_deg, recognize_episode
 from harness.session import resolve_spec
-from harness.store import load_trial
+from harness.storage.db import open_db
+from harness.storage.store import load_trial
 
 
 def test_every_grasp_is_stored_linked_and_the_episode_is_fused_again(tmp_path, monkeypatch):

@@ -9,12 +9,12 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-
-from harness.db import open_db
-from harness.pads import PADS
 from conftest import run_cli
+from mcap.reader import make_reader
 from stored_trial import store_short_trial
+
+from harness.pads import PADS
+from harness.storage.db import open_db
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 from conftest import run_cli, run_cli_captured
 
-from harness.db import open_db
 from harness.nightly.jobs import plan, run_job
 from harness.nightly.run import previous_summary, run_nightly
 from harness.recognition.models import find_builtin
 from harness.spec import TrialSpec, build
+from harness.storage.db import open_db
 
 SHORT = build(TrialSpec, {"manipulation": {"cycles": 1}})
 

@@ -4,12 +4,12 @@ status, and the emulated controllers end powered off either way."""
 
 import pytest
 
-from harness.db import open_db
 from harness.real.emulator import Emulator
 from harness.recognition.models import find_builtin
 from harness.runner import run_and_store
 from harness.spec import TrialSpec
-from harness.store import load_trial
+from harness.storage.db import open_db
+from harness.storage.store import load_trial
 
 
 def emulated_trial(faults, spec=None):

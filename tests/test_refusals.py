@@ -7,12 +7,12 @@ import sqlite3
 
 import numpy as np
 import pytest
-
 from conftest import run_cli
-from harness.db import open_db, resolve_path
+
 from harness.errors import DatabaseError, ObjectError, ProtocolError
 from harness.real.ascii import parse_number, parse_reply
 from harness.recognition.shapes import make_contour
+from harness.storage.db import open_db, resolve_path
 
 
 def _rows(path) -> dict:
@@ -139,6 +139,23 @@ def test_migrations_apply_in_one_transaction(tmp_path):
     with pytest.raises(DatabaseError, match="not a usable harness database"):
         open_db(path)
     assert (_rows(path), _schema(path)) == before
+
+
+def test_a_new_database_interrupted_while_it_is_made_leaves_no_file(tmp_path, monkeypatch):
+    """Ctrl-C while a new file's schema is made leaves nothing behind (no empty or half-made
+    database for the next command to puzzle over), and the next open makes it whole."""
+    from harness.storage import db as storage
+
+    def interrupted(_db):
+        raise KeyboardInterrupt
+
+    path = tmp_path / "new.sqlite"
+    monkeypatch.setattr(storage.migrations, "apply", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        open_db(path)
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    assert set(storage.TABLES) <= set(open_db(path).table_names())
 
 
 def _schema(path) -> list:

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from conftest import run_cli
 
-from harness.db import open_db
 from harness.recognition.models import find_builtin
 from harness.recognition.reconstruct import distance_to_polygon
 from harness.report.collect import alpha_track, collect, shape_figure
 from harness.runner import run_and_store
 from harness.spec import TrialSpec, build
+from harness.storage.db import open_db
 
 SHORT = build(TrialSpec, {"manipulation": {"cycles": 1}})
 

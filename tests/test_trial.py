@@ -5,13 +5,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
 from conftest import run_cli
+
 from harness import equations as eq
 from harness import kinematics, sdh2
 from harness.hand import ContactPair, _finger_contact
 from harness.pads import PADS
-from harness.spec import ManipulationSpec, SimSpec, SensorSpec, TrialSpec
+from harness.spec import ManipulationSpec, SensorSpec, SimSpec, TrialSpec
 from harness.tactile import summarise
 from harness.trial import Controller, TrialRecord, run_trial, summary
 
@@ -102,9 +102,9 @@ def test_the_same_seed_gives_the_same_trial_bit_for_bit(models):
 
 
 def test_an_interrupted_trial_is_stored_as_aborted(models, tmp_path):
-    from harness.db import open_db
     from harness.runner import TrialInterrupted, run_and_store
-    from harness.store import load_trial
+    from harness.storage.db import open_db
+    from harness.storage.store import load_trial
 
     def interrupt(step):
         if step.index == 10:
@@ -119,9 +119,9 @@ def test_an_interrupted_trial_is_stored_as_aborted(models, tmp_path):
 
 
 def test_the_stored_record_reads_back(models, tmp_path):
-    from harness.db import open_db
     from harness.runner import run_and_store
-    from harness.store import list_trials, load_trial
+    from harness.storage.db import open_db
+    from harness.storage.store import list_trials, load_trial
 
     db = open_db(tmp_path / "h.sqlite")
     outcome = run_and_store(db, "sim", models["object-1"], _short(), 3)

@@ -7,13 +7,13 @@ from dataclasses import replace
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from conftest import run_cli
+from stored_trial import store_short_trial
 
-from harness.db import open_db
 from harness.sim.camera import GRASP_CAMERA
 from harness.sim.replay import ReplaySpec, replay, true_pose
 from harness.sim.scene import Scene
-from conftest import run_cli
-from stored_trial import store_short_trial
+from harness.storage.db import open_db
 
 SMALL = replace(GRASP_CAMERA, width=160, height=128)
 

@@ -62,9 +62,9 @@ def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, met
         harness enroll cup --mesh cup.stl --section-z 40
         harness enroll felt --from-trial 12
     """
-    from harness.catalog import add_model
-    from harness.db import open_db
     from harness.recognition import enroll as make
+    from harness.storage.catalog import add_model
+    from harness.storage.db import open_db
 
     sources = [x is not None for x in (kind, contour_path, mesh_path, trial_id)]
     if sum(sources) != 1:
@@ -112,7 +112,7 @@ def _model_from_trial(db, name, trial_id, method, height_mm):
     from harness.recognition.reconstruct import TrialSteps, reconstruct
     from harness.recognition.signature import signature
     from harness.spec import MatchSpec
-    from harness.store import load_trial
+    from harness.storage.store import load_trial
 
     trial = load_trial(db, trial_id)
     method = method or MatchSpec().method
@@ -132,8 +132,8 @@ def objects_command(db_path, as_json) -> None:
     Example:
         harness objects --json
     """
-    from harness.catalog import list_models
-    from harness.db import open_db
+    from harness.storage.catalog import list_models
+    from harness.storage.db import open_db
 
     rows = list_models(open_db(db_path))
     header = ("name", "kind", "parameters (mm)", "size (mm)", "height (mm)", "source")
@@ -160,8 +160,8 @@ def forget(name, db_path) -> None:
     Example:
         harness forget wide-ellipse
     """
-    from harness.catalog import forget_model
-    from harness.db import open_db
+    from harness.storage.catalog import forget_model
+    from harness.storage.db import open_db
 
     forget_model(open_db(db_path), name)
     click.echo(f"forgot {name}")
@@ -184,8 +184,8 @@ def recognize(trial_id, method, matcher, episode, db_path, as_json) -> None:
         harness recognize 12 --method pose
         harness recognize 3 --episode --json
     """
-    from harness.db import open_db
     from harness.recognize import recognize_again
+    from harness.storage.db import open_db
 
     result = recognize_again(open_db(db_path), trial_id, method, matcher, episode)
 

@@ -60,10 +60,10 @@ def model_for(db_path, object_name: str | None, object_file: str | None):
 
     A database that does not exist yet would be created holding the built-in models, so a name
     is looked up among those first: a misspelt object then leaves no new file behind."""
-    from harness.catalog import get_model
-    from harness.db import open_db, resolve_path
     from harness.recognition.contour_file import model_from_file
     from harness.recognition.models import builtin_models, not_found
+    from harness.storage.catalog import get_model
+    from harness.storage.db import open_db, resolve_path
 
     if (object_name is None) == (object_file is None):
         raise click.UsageError("give exactly one of --object NAME or --object-file FILE")

@@ -30,8 +30,8 @@ def trials_command(object_name, limit, db_path, as_json) -> None:
     Example:
         harness trials --object cylinder --limit 10
     """
-    from harness.db import open_db
-    from harness.store import list_trials
+    from harness.storage.db import open_db
+    from harness.storage.store import list_trials
 
     rows = list_trials(open_db(db_path), object_name, limit)
     header = ("id", "object", "recognised as", "backend", "seed", "status", "moves", "cycles", "alpha range (deg)",
@@ -63,8 +63,8 @@ def show(trial_id, with_steps, as_csv, db_path, as_json) -> None:
         harness show 1
         harness show 1 --steps --csv > steps.csv
     """
-    from harness.db import open_db, resolve_path
-    from harness.store import latest_result, load_trial
+    from harness.storage.db import open_db, resolve_path
+    from harness.storage.store import latest_result, load_trial
 
     if as_csv and (as_json or not with_steps):
         raise click.UsageError("--csv goes with --steps, and not with --json")
@@ -119,7 +119,7 @@ def _steps_csv(steps: list[dict]) -> None:
     import csv
     import sys
 
-    from harness.store import STEP_UNITS
+    from harness.storage.store import STEP_UNITS
 
     if not steps:
         return

@@ -23,8 +23,8 @@ from harness.commands.options import (
 )
 from harness.commands.views import trial_rows
 from harness.errors import HarnessError
-from harness.text import plural
 from harness.real.commands import connection_options, fault_option
+from harness.text import plural
 
 
 @click.command()
@@ -60,10 +60,10 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
         harness trial --object cylinder --backend real --emulate --fault drop-frame@40
         harness trial --object cylinder --grasps 3 --video cylinder.gif
     """
-    from harness.db import open_db, resolve_path
-    from harness.progress import trial_progress
     from harness.episode import run_grasps
+    from harness.progress import trial_progress
     from harness.runner import TrialInterrupted
+    from harness.storage.db import open_db, resolve_path
     from harness.watch import recording
 
     options = _hand_options(backend, connection, faults, gui, stay_open)  # flags first: nothing opened yet

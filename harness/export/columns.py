@@ -30,7 +30,7 @@ class Column:
     name: str
     unit: str  # "" for a pure number or a label
     meaning: str
-    source: str  # key of the step dict ``harness.store.load_trial`` returns
+    source: str  # key of the step dict ``harness.storage.store.load_trial`` returns
     parts: tuple[str, ...] = ()  # component names of a vector, () for a scalar
     kind: str = "float"  # float, int or str
 

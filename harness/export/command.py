@@ -29,8 +29,8 @@ def export(trial_ids, fmt, out_path, db_path, as_json) -> None:
         harness export 12 --out trial-12.mcap
         harness export 12 13 14 --format npz --out exports/
     """
-    from harness.db import open_db
     from harness.export import export_trials, format_of
+    from harness.storage.db import open_db
 
     out = Path(out_path)
     chosen = format_of(out, fmt) if len(trial_ids) == 1 and not out.is_dir() else (fmt or _folder_format())

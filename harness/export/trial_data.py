@@ -17,7 +17,7 @@ from harness import sdh2
 from harness.pads import PADS
 from harness.recognition.reconstruct import Reconstruction, TrialSteps, reconstruct
 from harness.recognize import MIN_STEPS
-from harness.store import load_trial
+from harness.storage.store import load_trial
 
 #: Trial columns an export repeats as its metadata (plain values only).
 TRIAL_FIELDS = ("id", "object", "backend", "seed", "noise", "run", "code_version", "started", "ended", "status",

@@ -47,13 +47,13 @@ def nightly(objects, seeds, noise, workers, executor, address, out_dir, baseline
         harness nightly --objects cylinder,ellipse --noise none,default,high
         harness nightly --executor ray --address auto --seeds 20
     """
-    from harness.catalog import get_model, model_names
-    from harness.db import open_db
     from harness.nightly.jobs import plan
     from harness.nightly.run import run_nightly
     from harness.progress import nightly_progress
     from harness.report.picture import reports_dir
     from harness.session import resolve_spec
+    from harness.storage.catalog import get_model, model_names
+    from harness.storage.db import open_db
 
     db = open_db(db_path)
     names = _names(objects, model_names(db))

@@ -2,7 +2,7 @@
 
 The paper's Table II objects ship as versioned files in ``objects_db/models/*.json`` (shape
 kind and parameters, not points), so a fresh clone can run a trial at once and the files say
-exactly what was built. The SQLite model database (``harness.db``) holds enrolled models.
+exactly what was built. The SQLite model database (``harness.storage.db``) holds enrolled models.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ class TrialSteps:
 
     @staticmethod
     def from_steps(steps, alpha_key: str = "alpha") -> "TrialSteps":
-        """From ``StepRecord`` objects or the step dicts ``harness.store.load_trial`` returns."""
+        """From ``StepRecord`` objects or the step dicts ``harness.storage.store.load_trial`` returns."""
         def get(step, key):
             return step[key] if isinstance(step, dict) else getattr(step, key)
 

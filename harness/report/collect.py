@@ -14,11 +14,10 @@ from datetime import datetime, timezone
 import numpy as np
 import sqlite_utils
 
-from harness.catalog import model_names
 from harness.recognition.match import Candidate
 from harness.recognition.reconstruct import place_contour
 from harness.report.data import DEFAULT_METHOD, AlphaTrack, ReportData, ShapeFigure, TrialRow
-
+from harness.storage.catalog import model_names
 
 #: Trial ids per query (well below SQLite's limit on parameters).
 CHUNK = 500

@@ -29,13 +29,13 @@ def report(db_path, out_dir, since, objects, run, title, as_json) -> None:
         harness report --out reports/today
         harness report --object cylinder --object ellipse --since 2026-12-01
     """
-    from harness.db import open_db
     from harness.errors import HarnessError
     from harness.progress import activity
     from harness.report import write_report
     from harness.report.collect import collect
     from harness.report.picture import reports_dir
     from harness.report.summary import summarise
+    from harness.storage.db import open_db
 
     since = _date(since)
     db = open_db(db_path)

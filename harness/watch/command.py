@@ -38,9 +38,9 @@ def replay(trial_id, video_path, gui, speed, every, fps, stay_open, db_path, as_
         harness replay 12 --speed 4 --stay-open
         harness replay 12 --video trial-12.gif
     """
-    from harness.db import open_db
     from harness.report.picture import reports_dir
-    from harness.store import load_trial
+    from harness.storage.db import open_db
+    from harness.storage.store import load_trial
 
     trial = load_trial(open_db(db_path), trial_id)
     if gui is None:
@@ -49,7 +49,8 @@ def replay(trial_id, video_path, gui, speed, every, fps, stay_open, db_path, as_
     if default_video:
         video_path = reports_dir() / "replays" / f"trial-{trial_id}.mp4"
 
-    from harness.sim.replay import ReplaySpec, replay as play
+    from harness.sim.replay import ReplaySpec
+    from harness.sim.replay import replay as play
 
     spec = ReplaySpec(Path(video_path) if video_path else None, gui, speed, every, fps, stay_open).validate()
     if default_video:

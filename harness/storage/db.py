@@ -23,7 +23,7 @@ from sqlite_utils import Migrations
 
 from harness.errors import DatabaseError
 
-DEFAULT_PATH = Path(__file__).resolve().parents[1] / "objects_db" / "harness.sqlite"
+DEFAULT_PATH = Path(__file__).resolve().parents[2] / "objects_db" / "harness.sqlite"
 BUSY_TIMEOUT_MS = 30_000
 
 migrations = Migrations("harness")
@@ -75,8 +75,8 @@ def m003_models_and_results(db: sqlite_utils.Database) -> None:
 def m004_table_ii_models(db: sqlite_utils.Database) -> None:
     """Enrol the versioned Table II model files (objects_db/models/*.json) once, so a fresh
     database recognises them at once; forgetting one later is not undone."""
-    from harness.catalog import model_row
     from harness.recognition.models import builtin_models
+    from harness.storage.catalog import model_row
 
     for model in builtin_models().values():
         db["models"].insert(model_row(model), ignore=True)
@@ -173,6 +173,8 @@ def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
         raise DatabaseError(f"database folder does not exist: {target.parent}")
     if target.exists() and target.is_dir():
         raise DatabaseError(f"database path is a folder: {target}")
+    if not target.exists():
+        _create(target)
     deadline = time.monotonic() + BUSY_TIMEOUT_MS / 1000
     delay = 0.02
     while True:
@@ -186,6 +188,30 @@ def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
             delay = min(delay * 2, 0.5)
         except sqlite3.DatabaseError as exc:
             raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
+
+
+def _create(target: Path) -> None:
+    """Make a new, fully migrated database at ``target``, or none at all: it is built under a
+    temporary name beside it and linked into place only when complete, so a Ctrl-C or an error
+    while the schema is made leaves no half-made file (which the next command would have to
+    tell from another application's). If another process got there first, its file stays."""
+    building = target.with_name(f".{target.name}.{os.getpid()}.new")
+    try:
+        _open(building).conn.close()  # closing the last connection checkpoints the WAL into the file
+        try:
+            os.link(building, target)
+        except FileExistsError:
+            pass
+        except OSError:  # a file system without hard links: a plain rename, if still free
+            if not target.exists():
+                os.replace(building, target)
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseError(f"{target} could not be created ({exc})") from None
+    except OSError as exc:
+        raise DatabaseError(f"{target} could not be created ({exc.strerror or exc})") from None
+    finally:
+        for suffix in ("", "-wal", "-shm"):
+            Path(f"{building}{suffix}").unlink(missing_ok=True)
 
 
 def _open(target: Path) -> sqlite_utils.Database:

@@ -41,7 +41,7 @@ SCALARS = ("u1", "u2", "d", "l1", "l2", "delta_alpha", "alpha", "delta_alpha_pap
 @lru_cache(maxsize=1)
 def code_version() -> str:
     """The package version and, in a git checkout, the commit (with -dirty for local changes)."""
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     try:
         out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"], capture_output=True,
                              text=True, timeout=5)
