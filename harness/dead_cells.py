@@ -9,7 +9,10 @@ without, the same noise otherwise).
 
 A live cell inside a contact does not read 0: pressure on an elastic pad falls off smoothly, so
 when both neighbours of a cell on one line (along the pad or across it) read well above the
-threshold, the cell should too. A cell seen so ``STRIKES`` times is taken as dead until it reads
+threshold, and so does another cell of its row, the cell should too. The row condition is for
+concave objects: a prism's pressure barely changes across the pad, so a bean whose two lobes
+press two patches one row apart leaves that whole row at 0, a gap and not a hole (without it,
+the default bean's trial at seed 2 had cells filled that were never dead). A cell seen so ``STRIKES`` times is taken as dead until it reads
 something again; while it is, its value is the mean of its live 4-neighbours that are not dead,
 a linear fill that also serves when the contact has moved to one side of it. Only the summary
 uses the filled values (``Hand.read_tactile``): the frame keeps what the pads sent.
@@ -69,7 +72,7 @@ class DeadCells:
         strikes = self.strikes[i]
         pressed = layout.live_mask & (v >= self.strong)
         if pressed.any():
-            strikes[(v == 0) & layout.live_mask & _between(pressed)] += 1
+            strikes[(v == 0) & layout.live_mask & _between(pressed) & pressed.any(axis=1, keepdims=True)] += 1
         elif not self.suspects[i]:
             return False
         strikes[v > 0] = 0  # it reads: it is not dead (or no longer)

@@ -57,6 +57,26 @@ def test_the_edge_of_a_contact_and_an_empty_pad_are_not_dead_cells():
     assert not any(cells.dead(i).any() for i in range(len(PADS)))
 
 
+def test_the_gap_between_two_patches_of_a_concave_object_is_not_dead():
+    """A bean's two lobes press two patches with a whole row at 0 between them: a gap, not a
+    hole (a prism presses evenly across the pad, so a dead cell's row has others pressed)."""
+    cells = DeadCells(SensorSpec().threshold_counts)
+    for _ in range(3 * STRIKES):
+        values = [a + b for a, b in zip(_frame(3.0), _frame(7.0))]
+        values[DISTAL][5] = 0
+        assert cells.repair(values) is values
+    assert not cells.dead(DISTAL).any()
+
+
+def test_a_dead_cell_at_the_pad_side_is_found_along_the_pad():
+    """Column 0 has no neighbour across: only the cells before and after it along the pad, with
+    the rest of its row pressed, show it."""
+    cells = DeadCells(SensorSpec().threshold_counts)
+    for _ in range(STRIKES):
+        cells.repair(_frame(5.0, dead=(5, 0)))
+    assert cells.dead(DISTAL)[5, 0] and cells.dead(DISTAL).sum() == 1
+
+
 def test_a_cell_that_reads_again_is_not_dead_any_more():
     cells = DeadCells(SensorSpec().threshold_counts)
     for _ in range(STRIKES):
