@@ -170,11 +170,19 @@ class DistanceGrids:
 
     def distance(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Distance (mm, +-0.7 mm) from points (k, 2) to the contours of ``rows`` (k,)."""
-        shape = self.shape[rows]
-        ij = np.rint((points - self.origin[rows]) / self.cell_mm).astype(int)
-        inside = ((ij >= 0) & (ij < shape)).all(axis=1)
-        np.clip(ij, 0, shape - 1, out=ij)
-        d = self.values[self.base[rows] + ij[:, 0] * shape[:, 1] + ij[:, 1]] * 0.1
+        return self.distance_xy(rows, points[:, 0], points[:, 1])
+
+    def distance_xy(self, rows: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """``distance`` of points given as their x and y (k,): the invariant filter asks this of
+        tens of thousands of placements per query, and whole columns are cheaper to work on
+        than (k, 2) pairs."""
+        nx, ny = self.shape[rows, 0], self.shape[rows, 1]
+        i = np.rint((x - self.origin[rows, 0]) / self.cell_mm).astype(int)
+        j = np.rint((y - self.origin[rows, 1]) / self.cell_mm).astype(int)
+        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        np.clip(i, 0, nx - 1, out=i)
+        np.clip(j, 0, ny - 1, out=j)
+        d = self.values[self.base[rows] + i * ny + j] * 0.1
         d[~inside] = np.inf
         return d
 
@@ -268,7 +276,9 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.nd
     across = sig.invariants[1:5]
     candidates = np.flatnonzero((index._diameter + spec.invariant_tol_mm + DIAMETER_SLACK_MM >= sig.invariants.max())
                                 & ((1 - WIDTH_SLACK) * index._width - spec.invariant_tol_mm <= across.max()))
-    err = np.abs(index._chords[lo - 1:hi][:, candidates].astype(np.int32) - int(round(100 * c12)))
+    err = index._chords[lo - 1:hi][:, candidates].astype(np.int32)
+    err -= int(round(100 * c12))
+    np.abs(err, out=err)  # in place: this table is rows x starts x offsets large
     k = np.argmin(err, axis=0)  # (rows, starts): the best offset, in 0.01 mm
     e = np.take_along_axis(err, k[None], axis=0)[0] * 0.01
     e[starts[None, :] >= count[candidates][:, None]] = np.inf
@@ -297,16 +307,17 @@ def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarr
     norms = np.hypot(b[:, 0], b[:, 1]) * np.hypot(a[0], a[1])  # the turn taking a onto b, without trig
     c = (a[0] * b[:, 0] + a[1] * b[:, 1]) / norms
     s = (a[0] * b[:, 1] - a[1] * b[:, 0]) / norms
-    keep = np.arange(len(rows))
-    miss = np.zeros(len(rows))
+    n = len(rows)
+    keep = np.arange(n)
+    miss = np.zeros(n)
+    ox, oy = origin[:, 0], origin[:, 1]
     for p in sig.extremes[2:]:
         rel = p - sig.extremes[0]
-        cc, ss = c[keep], s[keep]
-        placed = origin[keep] + np.stack([cc * rel[0] - ss * rel[1], ss * rel[0] + cc * rel[1]], -1)
-        d = index._grids.distance(rows[keep], placed)
+        d = index._grids.distance_xy(rows, ox + (c * rel[0] - s * rel[1]), oy + (s * rel[0] + c * rel[1]))
         fits = d < limit
         keep, miss = keep[fits], miss[fits] + d[fits]
-    mask = np.zeros(len(rows), dtype=bool)
+        rows, c, s, ox, oy = rows[fits], c[fits], s[fits], ox[fits], oy[fits]
+    mask = np.zeros(n, dtype=bool)
     mask[keep] = True
     return mask, miss
 
