@@ -19,11 +19,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition import likelihood
 from harness.recognition.likelihood import Placement, best_placements, tempered_log_likelihood
 from harness.recognition.match import ModelIndex
 from harness.recognition.normals import object_normals
-from harness.recognition.posterior import UNKNOWN, fuse, grasp_evidence
+from harness.recognition.posterior import fuse, grasp_evidence
 from harness.recognition.signature import signature
 from harness.recognition.uncertainty import bin_spread_mm, localisation_mm, point_scales
 from harness.recognize import MIN_STEPS, _reconstruction, _sensor

@@ -11,7 +11,7 @@ from harness.errors import ObjectError
 from harness.grasp import run_grasp
 from harness.recognition.models import model_from_spec
 from harness.recognition.shapes import build_shape
-from harness.sim.placement import (MAX_CRADLE_PHI_DEG, MAX_LOPSIDED_DEG, RETRY_TURNS_DEG, cradle_phi_deg, opening_mm,
+from harness.sim.placement import (MAX_LOPSIDED_DEG, RETRY_TURNS_DEG, cradle_phi_deg, opening_mm,
                                    plan_placement, plan_presented)
 from harness.spec import PlacementSpec, TrialSpec
 from harness.trial import CCW, Controller, TrialRecord

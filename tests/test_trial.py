@@ -11,7 +11,7 @@ from harness import equations as eq
 from harness import kinematics, sdh2
 from harness.hand import ContactPair, _finger_contact
 from harness.pads import PADS
-from harness.spec import ManipulationSpec, SensorSpec, SimSpec, TrialSpec
+from harness.spec import SensorSpec, SimSpec, TrialSpec
 from harness.tactile import summarise
 from harness.trial import Controller, TrialRecord, run_trial, summary
 
