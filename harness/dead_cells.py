@@ -12,9 +12,10 @@ when both neighbours of a cell on one line (along the pad or across it) read wel
 threshold, and so does another cell of its row, the cell should too. The row condition is for
 concave objects: a prism's pressure barely changes across the pad, so a bean whose two lobes
 press two patches one row apart leaves that whole row at 0, a gap and not a hole (without it,
-the default bean's trial at seed 2 had cells filled that were never dead). A cell seen so ``STRIKES`` times is taken as dead until it reads
-something again; while it is, its value is the mean of its live 4-neighbours that are not dead,
-a linear fill that also serves when the contact has moved to one side of it. Only the summary
+the default bean's trial at seed 2 had cells filled that were never dead). A cell seen so
+``STRIKES`` times is taken as dead until it reads something again; while it is, its value is
+the mean of its live 4-neighbours that are not dead, a linear fill that also serves when the
+contact has moved to one side of it. Only the summary
 uses the filled values (``Hand.read_tactile``): the frame keeps what the pads sent.
 
 Nothing here depends on the backend, and nothing is known in advance: the sim's seeded dead

@@ -168,14 +168,10 @@ class DistanceGrids:
             offset += grid.size
         return cls(cell_mm, np.concatenate(grids), np.array(base), np.array(origins), np.array(shapes))
 
-    def distance(self, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Distance (mm, +-0.7 mm) from points (k, 2) to the contours of ``rows`` (k,)."""
-        return self.distance_xy(rows, points[:, 0], points[:, 1])
-
-    def distance_xy(self, rows: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """``distance`` of points given as their x and y (k,): the invariant filter asks this of
-        tens of thousands of placements per query, and whole columns are cheaper to work on
-        than (k, 2) pairs."""
+    def distance(self, rows: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distance (mm, +-0.7 mm) from the points (x, y), each (k,), to the contours of ``rows``
+        (k,). Columns, not (k, 2) pairs: the invariant filter asks this of tens of thousands of
+        placements per query, and whole columns are cheaper to work on."""
         nx, ny = self.shape[rows, 0], self.shape[rows, 1]
         i = np.rint((x - self.origin[rows, 0]) / self.cell_mm).astype(int)
         j = np.rint((y - self.origin[rows, 1]) / self.cell_mm).astype(int)
@@ -313,7 +309,7 @@ def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarr
     ox, oy = origin[:, 0], origin[:, 1]
     for p in sig.extremes[2:]:
         rel = p - sig.extremes[0]
-        d = index._grids.distance_xy(rows, ox + (c * rel[0] - s * rel[1]), oy + (s * rel[0] + c * rel[1]))
+        d = index._grids.distance(rows, ox + (c * rel[0] - s * rel[1]), oy + (s * rel[0] + c * rel[1]))
         fits = d < limit
         keep, miss = keep[fits], miss[fits] + d[fits]
         rows, c, s, ox, oy = rows[fits], c[fits], s[fits], ox[fits], oy[fits]
