@@ -249,3 +249,43 @@ def test_a_placement_standardises_each_normal_by_its_own_scale(catalogue):
     assert b.rotation == a.rotation  # ICP places by the positions alone
     assert b.a1 == pytest.approx(a.a1 / 2.0) and b.a2 == pytest.approx(a.a2 / 2.0)
     assert b.log_likelihood > a.log_likelihood
+
+
+def _egg_grasps():
+    """Two grasps of an unenrolled egg 100 mm long (object-1, r1 40, r2 22, c 38), against an
+    80 mm circle and the Table II ellipse: the first across its round end, which the circle
+    fits; the second, turned 90 deg, across its length, which no 80 mm circle does."""
+    egg = _shape("object-1", r1=40, r2=22, c=38)
+    models = {"circle": _shape("cylinder", r=40.0), "ellipse": _shape("ellipse")}
+    index = ModelIndex.build(models)
+    grasps = []
+    for spans, turn, seed in ((((70, 40), (250, 40)), 0.0, 1), (((-20, 30), (160, 30)), 90.0, 2)):
+        recon = _reconstruction(egg, spans=spans, noise=0.1, seed=seed, turn_deg=turn, shift=(3.0, -2.0))
+        grasps.append(probabilistic.evidence(signature(recon), point_scales(recon, SPEC), index, SPEC, turn_deg=turn))
+    return index, grasps
+
+
+def test_a_model_no_grasp_filter_places_is_placed_anyway_and_charged_its_fit():
+    """The circle fits the first grasp and passes no filter in the second (its extremes are 95 mm
+    apart). The second look places it there from the best starts of all, far off, and the fused
+    posterior charges that fit instead of the penalty for a model the filter missed."""
+    index, (first, second) = _egg_grasps()
+    assert "circle" in first.placements and "circle" not in second.placements
+    looked = probabilistic.second_look([first, second], index, SPEC)
+    forced = looked[1].placements["circle"]
+    assert forced.log_likelihood < second.unknown_log_likelihood - SPEC.missing_penalty - 10
+    posterior = probabilistic.decide([first, second], index, SPEC)
+    assert posterior.recognized is None and posterior.probabilities["circle"] < 0.01
+
+
+def test_a_grasp_without_a_turn_consistent_placement_charges_the_worse_of_its_fit_and_the_penalty(monkeypatch):
+    """Where no placement agrees with the turn, a model is charged its own placement when that
+    fits worse than the penalty for a missing one; otherwise it counts as missing."""
+    index, grasps = _egg_grasps()
+    looked = probabilistic.second_look(grasps, index, SPEC)
+    monkeypatch.setattr(probabilistic, "placement_near", lambda *args, **kwargs: None)
+    consistent = probabilistic.turn_consistent(looked, index, SPEC)
+    # the circle, referenced on the first grasp, keeps its far-off placement in the second
+    assert consistent[1].placements["circle"] is looked[1].placements["circle"]
+    lenient = dataclasses.replace(SPEC, missing_penalty=1000.0)
+    assert "circle" not in probabilistic.turn_consistent(looked, index, lenient)[1].placements

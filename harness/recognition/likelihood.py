@@ -101,6 +101,22 @@ def wide_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Mode
     return _invariant_hits(sig, index, _widened(_filter_spec(spec, np.concatenate(scales)), SECOND_LOOK_WIDEN))
 
 
+def forced_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
+                names: frozenset[str]) -> np.ndarray:
+    """The invariant index's candidates for the models ``names`` with no tolerance on the
+    extremes' distances (the arc window stays): every P1 start with its best P2, ranked by how
+    far the chord and P3, P4 miss. For a model even the second look could not place, so that its
+    best placement, however poor, says how badly it fits this grasp (``probabilistic.second_look``)."""
+    rows = np.flatnonzero([name in names for name in index.names])
+    loose = replace(_filter_spec(spec, np.concatenate(scales)), chord_tol_mm=np.inf, point_tol_mm=np.inf,
+                    invariant_tol_mm=np.inf)
+    return _invariant_hits(sig, index, loose, rows, cap_mm=FORCED_MISS_CAP_MM)
+
+
+#: A forced placement's P3 or P4 off the model's distance grid counts as this far off.
+FORCED_MISS_CAP_MM = 100.0
+
+
 def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
                    normals: MeasuredNormals | None, row: int, rotation: float,
                    tolerance: float, also: Placement | None = None, hits: np.ndarray | None = None) -> Placement | None:

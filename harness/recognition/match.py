@@ -253,9 +253,12 @@ def _diameter(points: np.ndarray) -> float:
     return float(np.sqrt(((hull[:, None, :] - hull[None, :, :]) ** 2).sum(-1).max()))
 
 
-def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.ndarray:
+def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec, rows: np.ndarray | None = None,
+                    cap_mm: float = np.inf) -> np.ndarray:
     """(k, 4) rows of (error, model row, P1 sample, P2 sample): the placements that pass the
-    distance-invariant test.
+    distance-invariant test (of the index rows ``rows`` only, if given; P3's and P4's misses
+    counted at most ``cap_mm`` each, so that with no tolerance even those off the model's
+    distance grid rank).
 
     P2 lies an arc of about ``sig.arc1`` one way or the other from P1: the other way is the same
     search with P1 and P2 swapped, so one table of forward chords serves both."""
@@ -272,6 +275,8 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.nd
     across = sig.invariants[1:5]
     candidates = np.flatnonzero((index._diameter + spec.invariant_tol_mm + DIAMETER_SLACK_MM >= sig.invariants.max())
                                 & ((1 - WIDTH_SLACK) * index._width - spec.invariant_tol_mm <= across.max()))
+    if rows is not None:
+        candidates = candidates[np.isin(candidates, rows)]
     err = index._chords[lo - 1:hi][:, candidates].astype(np.int32)
     err -= int(round(100 * c12))
     np.abs(err, out=err)  # in place: this table is rows x starts x offsets large
@@ -288,12 +293,12 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec) -> np.nd
     # away, can land 2 mm off even for the right model. The strict tests follow the refinement.
     limit = 2 * spec.point_tol_mm + index._grids.cell_mm
     for i, j in ((first, second), (second, first)):  # P1 at the start or at the end of the chord
-        keep, miss = _f2_miss(sig, index, r, i, j, limit)
+        keep, miss = _f2_miss(sig, index, r, i, j, limit, cap_mm)
         parts.append(np.stack([e[keep] + miss, r[keep], i[keep], j[keep]], -1))
     return np.concatenate(parts) if parts else np.zeros((0, 4))
 
 
-def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarray, np.ndarray]:
+def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float, cap_mm: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
     """Which placements (P1 -> sample i, P2 -> sample j) put P3 and P4 within ``limit`` of the
     contour, and by how much they miss (sum, mm). P4 is only looked at where P3 fits."""
     stack = index._stack
@@ -310,6 +315,8 @@ def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float) -> tuple[np.ndarr
     for p in sig.extremes[2:]:
         rel = p - sig.extremes[0]
         d = index._grids.distance(rows, ox + (c * rel[0] - s * rel[1]), oy + (s * rel[0] + c * rel[1]))
+        if cap_mm < np.inf:
+            np.minimum(d, cap_mm, out=d)
         fits = d < limit
         keep, miss = keep[fits], miss[fits] + d[fits]
         rows, c, s, ox, oy = rows[fits], c[fits], s[fits], ox[fits], oy[fits]

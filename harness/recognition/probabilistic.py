@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import best_placements, placement_near, wide_hits
+from harness.recognition.likelihood import best_placements, forced_hits, placement_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
@@ -54,7 +54,8 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     model, each grasp's placement is tried as the reference; the others are placed within the
     tolerance of the reference's rotation minus the turn between them (``placement_near``, same
     index row: a turned object is not mirrored), a grasp where none fits counts as one where the
-    model was not placed; the reference with the highest total wins. A symmetric model (a
+    model was not placed, or by the model's own placement there if that fits worse
+    (``_worse_than_missing``); the reference with the highest total wins. A symmetric model (a
     circle) fits at any rotation, so it loses nothing. Off when a grasp's turn is unknown or the
     tolerance is 0. ``hits``: each grasp's ``wide_hits``, if the caller has them."""
     tolerance = np.radians(spec.turn_tolerance_deg)
@@ -89,11 +90,25 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
                 rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
                 placed = placement_near(*e.source[:2], index, spec, e.source[2], ref.row, rotation, tolerance,
                                         e.placements.get(name), hits[k])
+                if placed is None:
+                    placed = _worse_than_missing(e, name, spec)
             chosen.append(placed)
             total += placed.log_likelihood if placed is not None else e.unknown_log_likelihood - spec.missing_penalty
         if total > best_total:
             best_total, best = total, chosen
     return best
+
+
+def _worse_than_missing(e: GraspEvidence, name: str, spec: MatchSpec):
+    """``name``'s own placement in grasp ``e`` when even that fits worse than a model the filter
+    did not place is charged (``missing_penalty`` below unknown), else None (charge that).
+    Without it a model whose best placement in a grasp is far off would pay less for having no
+    turn-consistent one there than for fitting badly. On the zoo, three grasps of an unenrolled
+    egg 100 mm long (``u-egg-40-22``) left an 80 mm cylinder the most probable answer (0.59,
+    unknown 0.001): the grasp across the egg's length, which no circle of 80 mm fits (20 below
+    unknown), was charged the penalty. Charged its fit, unknown is at 0.997."""
+    own = e.placements.get(name)
+    return own if own is not None and own.log_likelihood < e.unknown_log_likelihood - spec.missing_penalty else None
 
 
 def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec,
@@ -102,6 +117,9 @@ def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSp
     for those models alone, ``best_placements(only=...)``), where the filter found none. The
     fused posterior then weighs each model by its fit in every grasp instead of charging it
     ``missing_penalty`` where the fast filter, tuned for speed on a large catalogue, dropped it.
+    A model the widened filter still finds nowhere is placed from the best starts of all
+    (``forced_hits``, no tolerance on the extremes): the filter also drops a model that cannot
+    fit, and then its fit, not the penalty, is the evidence (``_consistent_set``).
     ``hits``: each grasp's ``wide_hits``, if the caller has them."""
     if len(evidences) < 2:
         return evidences
@@ -114,6 +132,10 @@ def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSp
             continue
         found = best_placements(*e.source[:2], index, spec, e.source[2], only=missing,
                                 hits=None if hits is None else hits[k])
+        unplaced = frozenset(missing - set(found))
+        if unplaced:
+            found.update(best_placements(*e.source[:2], index, spec, e.source[2], only=unplaced,
+                                         hits=forced_hits(*e.source[:2], index, spec, unplaced)))
         out.append(replace(e, placements={**e.placements, **found}))
     return out
 
