@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import best_placements, forced_hits, placement_near, wide_hits
+from harness.recognition.likelihood import Placement, best_placements, forced_hits, placement_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
@@ -99,10 +99,10 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
     return best
 
 
-def _worse_than_missing(e: GraspEvidence, name: str, spec: MatchSpec):
-    """``name``'s own placement in grasp ``e`` when even that fits worse than a model the filter
-    did not place is charged (``missing_penalty`` below unknown), else None (charge that).
-    Without it a model whose best placement in a grasp is far off would pay less for having no
+def _worse_than_missing(e: GraspEvidence, name: str, spec: MatchSpec) -> Placement | None:
+    """What to charge ``name`` with in grasp ``e`` when no placement there agrees with the turn:
+    its own placement, if that fits worse than the charge for a model the filter did not place
+    (``missing_penalty`` below unknown); else None, that charge. Without it a model whose best placement in a grasp is far off would pay less for having no
     turn-consistent one there than for fitting badly. On the zoo, three grasps of an unenrolled
     egg 100 mm long (``u-egg-40-22``) left an 80 mm cylinder the most probable answer (0.59,
     unknown 0.001): the grasp across the egg's length, which no circle of 80 mm fits (20 below
