@@ -81,8 +81,7 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
         hits = wide_hits(sig, scales, index, spec)
     shortlist_spec = _wide(spec)
     if only is not None:
-        rows = np.flatnonzero([name in only for name in index.names])
-        hits = hits[np.isin(hits[:, 1].astype(int), rows)] if len(hits) else hits
+        hits = hits[np.isin(hits[:, 1].astype(int), index.rows_of(only))] if len(hits) else hits
         shortlist_spec = replace(shortlist_spec, shortlist_models=max(len(only), 1), shortlist_margin_mm=np.inf)
     best: dict[str, Placement] = {}
     for row, i, j in _shortlist(hits, shortlist_spec, index.names):
@@ -107,10 +106,9 @@ def forced_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Mo
     extremes' distances (the arc window stays): every P1 start with its best P2, ranked by how
     far the chord and P3, P4 miss. For a model even the second look could not place, so that its
     best placement, however poor, says how badly it fits this grasp (``probabilistic.second_look``)."""
-    rows = np.flatnonzero([name in names for name in index.names])
     loose = replace(_filter_spec(spec, np.concatenate(scales)), chord_tol_mm=np.inf, point_tol_mm=np.inf,
                     invariant_tol_mm=np.inf)
-    return _invariant_hits(sig, index, loose, rows, cap_mm=FORCED_MISS_CAP_MM)
+    return _invariant_hits(sig, index, loose, index.rows_of(names), cap_mm=FORCED_MISS_CAP_MM)
 
 
 #: A forced placement's P3 or P4 off the model's distance grid counts as this far off.

@@ -132,6 +132,10 @@ class ModelIndex:
         index._width = np.array([_min_width(c) for c in contours])
         return index
 
+    def rows_of(self, names) -> np.ndarray:
+        """The index rows (each model's and its mirror's) of the models ``names``."""
+        return np.flatnonzero([name in names for name in self.names])
+
     @property
     def models(self) -> int:
         return len(self.contours) // 2
