@@ -102,11 +102,13 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
 def _worse_than_missing(e: GraspEvidence, name: str, spec: MatchSpec) -> Placement | None:
     """What to charge ``name`` with in grasp ``e`` when no placement there agrees with the turn:
     its own placement, if that fits worse than the charge for a model the filter did not place
-    (``missing_penalty`` below unknown); else None, that charge. Without it a model whose best placement in a grasp is far off would pay less for having no
-    turn-consistent one there than for fitting badly. On the zoo, three grasps of an unenrolled
+    (``missing_penalty`` below unknown); else None, that charge. Without it a model whose best
+    placement in a grasp is far off would pay less for having no turn-consistent one there than
+    for fitting badly. On the zoo, three grasps of an unenrolled
     egg 100 mm long (``u-egg-40-22``) left an 80 mm cylinder the most probable answer (0.59,
     unknown 0.001): the grasp across the egg's length, which no circle of 80 mm fits (20 below
-    unknown), was charged the penalty. Charged its fit, unknown is at 0.997."""
+    unknown), was charged the penalty. Charged its fit, unknown is at 0.999 (the other
+    episode of the egg: 0.971, was 0.72)."""
     own = e.placements.get(name)
     return own if own is not None and own.log_likelihood < e.unknown_log_likelihood - spec.missing_penalty else None
 
