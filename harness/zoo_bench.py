@@ -4,7 +4,10 @@
 zoo's enrolled shapes (``objects_db/zoo``) in a fresh database and runs every zoo shape (the
 unknowns too) x seeds x grasps as episodes of stored trials (the nightly's executors; no
 recognition, that is the offline part). ``--only cylinder,ellipse,object-1`` restricts the shapes
-(Table II seeds 1-20: ``--only ... --seeds 20 --grasps 1``).
+(Table II seeds 1-20: ``--only ... --seeds 20 --grasps 1``). ``--check`` runs the check set
+instead (``zoo.CHECK_MESHES``: sections of meshes no zoo number was measured or tuned on), against
+the zoo's catalogue with the check set's enrolled shapes added: whether the zoo's figures hold
+for shapes it has not seen.
 
 ``python -m harness.zoo_bench evaluate --db zoo.sqlite --grasps 1,3`` re-runs reconstruction and
 matching of every stored episode (no physics): the probabilistic matcher fusing the ok grasps
@@ -33,7 +36,7 @@ from harness.recognition.calibration import calibration_gap, expected_calibratio
 from harness.recognition.match import ModelIndex, match
 from harness.recognition.posterior import UNKNOWN
 from harness.recognition.signature import signature
-from harness.recognition.zoo import load_zoo
+from harness.recognition.zoo import check_models, load_zoo
 from harness.recognize import MIN_STEPS
 from harness.session import resolve_spec
 from harness.spec import MatchSpec
@@ -59,15 +62,22 @@ def run_grasp_job(job: GraspJob) -> TrialRecord:
 
 
 def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] | None = None,
-          first_seed: int = 1) -> dict:
+          first_seed: int = 1, check: bool = False) -> dict:
+    """Enrol the enrolled ones of the zoo's shapes (``only``: of those named) and run each shape
+    as episodes. ``check``: run the check set's shapes instead (``zoo.check_models``; ``only``
+    names among them), against every enrolled zoo shape and check shape."""
     db = open_db(db_path)
-    zoo = [(m, e) for m, e in load_zoo() if not only or m.name in only]
-    for model, enrolled in zoo:
+    if check:
+        extra = check_models()
+        catalogue, shapes = load_zoo() + extra, _named(extra, only)
+    else:
+        catalogue = shapes = _named(load_zoo(), only)
+    for model, enrolled in catalogue:
         if enrolled and model.name not in model_names(db):
             add_model(db, model)
     spec = resolve_spec(None)
     jobs, links = [], {}
-    for model, _ in zoo:
+    for model, _ in shapes:
         for seed in range(first_seed, first_seed + seeds):
             episode = new_episode(db, model.name, "sim", seed, grasps)
             for k in range(grasps):
@@ -84,6 +94,10 @@ def build(db_path: str, seeds: int, grasps: int, workers: int, only: list[str] |
               file=sys.stderr, flush=True)
     return {"trials": len(jobs), "statuses": statuses,
             "wall_s": round((datetime.now(timezone.utc) - started).total_seconds(), 1)}
+
+
+def _named(shapes: list[tuple], only: list[str] | None) -> list[tuple]:
+    return [(m, e) for m, e in shapes if not only or m.name in only]
 
 
 def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
@@ -182,6 +196,8 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--grasps", type=int, default=3)
     b.add_argument("--workers", type=int, default=2)
     b.add_argument("--only", default=None, help="comma-separated shape names")
+    b.add_argument("--check", action="store_true",
+                   help="run the check set (meshes no zoo number was tuned on) against the zoo's catalogue")
     e = sub.add_parser("evaluate")
     e.add_argument("--db", required=True)
     e.add_argument("--grasps", default="1,3", help="comma-separated numbers of grasps to score")
@@ -192,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "build":
         only = args.only.split(",") if args.only else None
-        out = build(args.db, args.seeds, args.grasps, args.workers, only, args.first_seed)
+        out = build(args.db, args.seeds, args.grasps, args.workers, only, args.first_seed, args.check)
     else:
         spec = resolve_spec(None).match
         overrides = {}

@@ -32,3 +32,16 @@ def test_the_zoo_has_what_the_issue_asks_for():
 def test_held_out_meshes_are_refused():
     with pytest.raises(ObjectError, match="500-999"):
         zoo.mesh_section(499, 60.0)
+
+
+def test_the_check_set_is_meshes_the_zoo_does_not_have():
+    numbers = [n for n, _ in zoo.CHECK_MESHES]
+    assert all(500 <= n <= 999 for n in numbers)
+    assert not set(numbers) & {n for n, _ in zoo.MESH_SECTIONS}
+    models = zoo.check_models()
+    assert len(models) == len(numbers) and sum(not e for _, e in models) == len(numbers) // 4
+    zoo_names = {m.name for m, _ in zoo.load_zoo()}
+    for model, enrolled in models:
+        assert model.name not in zoo_names and model.name.startswith("check-" if enrolled else "u-check-")
+        span = model.contour.points.max(axis=0) - model.contour.points.min(axis=0)
+        assert 25.0 <= span.max() <= 120.0, model.name

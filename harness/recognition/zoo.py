@@ -36,6 +36,14 @@ MESH_SECTIONS: tuple[tuple[int, float], ...] = (
 )
 #: Mesh sections kept out of the catalogue: unknowns among the meshes.
 UNKNOWN_MESHES = (612, 857)
+#: The check set: sections of meshes of the same range that none of the zoo's numbers were
+#: measured or tuned on, with sizes drawn once (50-100 mm across, ``numpy`` seed 7). Whether what
+#: the zoo says holds for shapes it has not seen (``python -m harness.zoo_bench build --check``).
+#: Every fourth is left out of the catalogue: an unknown.
+CHECK_MESHES: tuple[tuple[int, float], ...] = (
+    (509, 81.0), (546, 95.0), (588, 89.0), (622, 61.0), (665, 65.0), (704, 94.0),
+    (742, 50.0), (779, 91.0), (815, 90.0), (866, 73.0), (912, 65.0), (958, 64.0),
+)
 MESH_POINTS = 512
 
 
@@ -99,6 +107,19 @@ def mesh_shapes() -> list[ZooShape]:
     return [ZooShape(f"mesh-{number}", "mesh", {"mesh": number, "across_mm": across}, number not in UNKNOWN_MESHES,
                      "random_urdfs section" + ("; unknown" if number in UNKNOWN_MESHES else ""))
             for number, across in MESH_SECTIONS]
+
+
+def check_models() -> list[tuple[ObjectModel, bool]]:
+    """The check set's models, each with whether it is enrolled. Generated from the meshes when
+    asked for, not versioned: nothing is tuned on them, so nothing needs their exact points."""
+    out = []
+    for k, (number, across) in enumerate(CHECK_MESHES):
+        enrolled = k % 4 != 0
+        name = f"check-{number}" if enrolled else f"u-check-{number}"
+        contour = make_contour(mesh_section(number, across), name)
+        out.append((ObjectModel(name, "mesh", contour, DEFAULT_HEIGHT_MM, {"mesh": number, "across_mm": across},
+                                "zoo check set"), enrolled))
+    return out
 
 
 def mesh_section(number: int, across_mm: float, folder: Path | None = None) -> np.ndarray:
