@@ -14,8 +14,9 @@ matching of every stored episode (no physics): the probabilistic matcher fusing 
 among the first N (stopping once confident, as ``harness trial --grasps N``) and the paper's on
 the first grasp, and prints the table the issue asks for as JSON: top-1 on ok trials of enrolled
 shapes, unknowns rejected, knowns wrongly unknown, the calibration gap, ECE and the reliability
-bins. ``--enrolled table2`` scores against the Table II models only, ``--models zoo.sqlite``
-against another database's catalogue. After a physics change, rebuild and evaluate again.
+bins, over all episodes and apart for the mesh sections and the rest (``..._by_source``).
+``--enrolled table2`` scores against the Table II models only, ``--models zoo.sqlite`` against
+another database's catalogue. After a physics change, rebuild and evaluate again.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from harness.recognition.calibration import calibration_gap, expected_calibratio
 from harness.recognition.match import ModelIndex, match
 from harness.recognition.posterior import UNKNOWN
 from harness.recognition.signature import signature
-from harness.recognition.zoo import check_models, load_zoo
+from harness.recognition.zoo import check_models, load_zoo, mesh_names
 from harness.recognize import MIN_STEPS
 from harness.session import resolve_spec
 from harness.spec import MatchSpec
@@ -144,6 +145,7 @@ def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1,
     evidence = trial_evidence(db, spec, index)
     objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
     out = {"models": len(contours), "episodes": len(objects), "episodes_with_an_ok_grasp": len(evidence)}
+    meshes = mesh_names()
     for matcher, counts in (("probabilistic", max_grasps), ("paper", (1,))):
         for n in counts:
             rows = []
@@ -152,6 +154,18 @@ def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1,
                 if answer is not None:
                     rows.append((objects[episode], objects[episode] in contours, *answer))
             out[f"{matcher}_grasps_{n}"] = score_rows(rows)
+            if matcher == "probabilistic":
+                out[f"{matcher}_grasps_{n}_by_source"] = by_source(rows, meshes)
+    return out
+
+
+def by_source(rows: list[tuple], meshes: frozenset[str]) -> dict:
+    """``score_rows`` of the mesh sections' episodes and of the rest's apart, without the
+    mistakes: a calibration gap near 0 over all can be two of opposite sign."""
+    out = {}
+    for source, mine in (("mesh", [r for r in rows if r[0] in meshes]), ("family", [r for r in rows if r[0] not in meshes])):
+        if mine:
+            out[source] = {k: v for k, v in score_rows(mine).items() if k != "mistakes"}
     return out
 
 

@@ -11,10 +11,10 @@ from test_match import _reconstruction
 from harness.episode import grasp_seed, grasp_spec, presentations
 from harness.recognition import probabilistic, shapes
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
-from harness.recognition.likelihood import distance_to_contour
+from harness.recognition.likelihood import Placement, distance_to_contour, student_t_logpdf
 from harness.recognition.match import ModelIndex
 from harness.recognition.novelty import is_novel, window_statistic
-from harness.recognition.posterior import UNKNOWN
+from harness.recognition.posterior import UNKNOWN, fuse, grasp_evidence, missing_log_likelihood
 from harness.recognition.signature import signature
 from harness.recognition.uncertainty import localisation_mm, point_scales
 from harness.spec import MatchSpec, SensorSpec, TrialSpec
@@ -92,7 +92,8 @@ def test_the_top_k_posterior_lists_at_most_k_models_and_unknown(catalogue):
     models, index = catalogue
     posterior, _ = _posterior(index, models["bean"])
     top = posterior.top_k(2)
-    assert len(top) <= 3 and UNKNOWN in top and abs(sum(posterior.probabilities.values()) - 1.0) < 1e-9
+    assert len(top) <= 3 and UNKNOWN in top
+    assert abs(sum(posterior.probabilities.values()) + posterior.unplaced - 1.0) < 1e-9
 
 
 def test_the_window_statistic_finds_a_local_misfit_that_a_mean_would_dilute():
@@ -287,5 +288,35 @@ def test_a_grasp_without_a_turn_consistent_placement_charges_the_worse_of_its_fi
     consistent = probabilistic.turn_consistent(looked, index, SPEC)
     # the circle, referenced on the first grasp, keeps its far-off placement in the second
     assert consistent[1].placements["circle"] is looked[1].placements["circle"]
-    lenient = dataclasses.replace(SPEC, missing_penalty=1000.0)
-    assert "circle" not in probabilistic.turn_consistent(looked, index, lenient)[1].placements
+    harsh = [dataclasses.replace(e, missing=-1e9) for e in looked]  # a charge worse than any fit
+    assert "circle" not in probabilistic.turn_consistent(harsh, index, SPEC)[1].placements
+
+
+def _placement(name: str, log_likelihood: float) -> Placement:
+    return Placement(name, 0, 0.0, np.zeros(2), np.zeros(2), np.zeros(2), log_likelihood, 0.1)
+
+
+def test_a_missing_model_is_charged_no_more_than_the_grasp_can_tell():
+    """The charge is ``missing_penalty`` below unknown, or, on a grasp of a few points, the
+    margin a perfect fit of them would have over unknown, whichever is less."""
+    per_point = (student_t_logpdf(np.array(0.0), SPEC.t_dof) - student_t_logpdf(np.array(SPEC.unknown_z), SPEC.t_dof))
+    few = grasp_evidence({}, 4, SPEC)
+    assert few.missing == pytest.approx(few.unknown_log_likelihood - 4 * per_point / SPEC.points_per_dof)
+    assert few.unknown_log_likelihood - few.missing < SPEC.missing_penalty / 4
+    many = grasp_evidence({}, 200, SPEC)
+    assert many.missing == pytest.approx(many.unknown_log_likelihood - SPEC.missing_penalty)
+    assert missing_log_likelihood(200, many.unknown_log_likelihood, SPEC) == many.missing
+
+
+def test_a_grasp_that_tells_nothing_leaves_unknown_at_its_prior():
+    """Four points that two of 40 models fit as well as unknown: the 38 the filter left out keep
+    their prior mass (``unplaced``, less the small charge the grasp allows) instead of handing it
+    to unknown, which stays near its prior (it was at 0.83 when they were left out of the
+    normalisation); every model and unknown together sum to 1."""
+    u = grasp_evidence({}, 4, SPEC).unknown_log_likelihood
+    grasp = grasp_evidence({"a": _placement("a", u + 0.1), "b": _placement("b", u - 0.1)}, 4, SPEC)
+    posterior = fuse([grasp], 40, SPEC)
+    assert posterior.recognized is None
+    assert SPEC.prior_unknown <= posterior.probabilities[UNKNOWN] < 0.35
+    assert posterior.unplaced > 0.5
+    assert sum(posterior.probabilities.values()) + posterior.unplaced == pytest.approx(1.0)

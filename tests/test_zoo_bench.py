@@ -16,3 +16,15 @@ def test_a_check_build_runs_check_shapes_against_the_zoo_and_check_catalogue(tmp
     assert {m.name for m, e in zoo.load_zoo() if e} <= enrolled
     assert {m.name for m, e in zoo.check_models() if e} <= enrolled
     assert not {m.name for m, e in zoo.load_zoo() + zoo.check_models() if not e} & enrolled
+
+
+def test_scores_by_source_split_the_mesh_sections_from_the_rest():
+    """Two groups whose calibration errors cancel over all: the split shows each."""
+    rows = [("mesh-503", True, None, 0.9, "unknown", 0.9, 3), ("mesh-503", True, None, 0.9, "unknown", 0.9, 3),
+            ("circle-15", True, "circle-15", 0.1, "circle-15", 0.1, 3), ("circle-15", True, "circle-15", 0.1, "circle-15", 0.1, 3)]
+    split = zoo_bench.by_source(rows, zoo.mesh_names())
+    assert zoo_bench.score_rows(rows)["calibration"]["gap"] < 1e-9
+    assert split["mesh"]["ok_known"] == 2 and split["mesh"]["calibration"]["gap"] > 0.8
+    assert split["family"]["top1"] == 2 and split["family"]["calibration"]["gap"] > 0.8
+    assert "mistakes" not in split["mesh"]
+    assert {"mesh-503", "check-509", "u-check-509"} <= zoo.mesh_names() and "circle-15" not in zoo.mesh_names()

@@ -6,11 +6,15 @@ one sat ``unknown_z`` scales off (a shape we do not have, fitted by the nearest 
 residuals of about that size). Fusing grasps sums each hypothesis' log-likelihoods: every grasp
 has its own placement, the object is the same; the sum is weighted down for the grasps'
 correlation (``grasp_weight``). A model the invariant index did not place in a
-grasp is given the unknown's log-likelihood minus ``missing_penalty`` there: the filter is
-strict, and one grasp's noise should not veto the model, but it is evidence against.
+grasp is given the unknown's log-likelihood minus ``missing_penalty`` there (no more than the
+grasp can tell at all, ``missing_log_likelihood``): the filter is strict, and one grasp's noise
+should not veto the model, but it is evidence against.
 
 Priors: ``prior_unknown`` for unknown, the rest shared evenly by every enrolled model (so a
-larger catalogue asks more of a model's fit before it beats unknown). A model that fails the
+larger catalogue asks more of a model's fit before it beats unknown). Every enrolled model
+keeps its share: those no grasp placed are charged the missing log-likelihood in every grasp
+and hold their posterior mass together (``Posterior.unplaced``), so that it goes neither to
+unknown nor to the placed models. A model that fails the
 novelty test in any grasp (``novelty``) is not the object: its posterior mass goes to unknown.
 
 The decision: ``recognized`` is the most probable model when its posterior reaches
@@ -29,6 +33,8 @@ from harness.recognition.novelty import is_novel, novelty_statistic
 from harness.spec import MatchSpec
 
 UNKNOWN = "unknown"
+#: The key, in the scores ``fuse`` normalises, of every enrolled model no grasp placed, together.
+UNPLACED = "\0unplaced"
 
 
 @dataclass(frozen=True)
@@ -43,16 +49,23 @@ class GraspEvidence:
     #: first orientation as the experimenter was asked to (``episode.presentations``); None
     #: when not known (``probabilistic.turn_consistent``).
     turn_deg: float | None = None
+    #: The log-likelihood charged to a model the index did not place in this grasp
+    #: (``missing_log_likelihood``).
+    missing: float = 0.0
 
 
 @dataclass(frozen=True)
 class Posterior:
     recognized: str | None
     confidence: float  # posterior of the answer (of unknown when recognized is None)
-    probabilities: dict[str, float]  # every placed model and "unknown", most probable first
+    #: Every placed model and "unknown", most probable first; with ``unplaced`` they sum to 1.
+    probabilities: dict[str, float]
     novel: frozenset[str] = field(default_factory=frozenset)  # models that failed the novelty test
     novelty: dict[str, float] = field(default_factory=dict)  # each model's worst statistic over grasps
     grasps: int = 1
+    #: The posterior mass of the enrolled models no grasp placed (charged ``GraspEvidence.missing``
+    #: in each), which ``probabilities`` does not list one by one.
+    unplaced: float = 0.0
 
     @property
     def top(self) -> tuple[str, float]:
@@ -69,7 +82,20 @@ class Posterior:
 def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec,
                    source: tuple | None = None, turn_deg: float | None = None) -> GraspEvidence:
     unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
-    return GraspEvidence(placements, unknown, points, source, turn_deg)
+    return GraspEvidence(placements, unknown, points, source, turn_deg,
+                         missing_log_likelihood(points, unknown, spec))
+
+
+def missing_log_likelihood(points: int, unknown: float, spec: MatchSpec) -> float:
+    """What a model the invariant index did not place in a grasp is charged there: ``missing_penalty``
+    below unknown, but never more than the grasp can tell at all: the margin a perfect fit of its
+    points (every residual 0) would have over unknown. The penalty says that being left out by the
+    filter is evidence against a model; a grasp that shows a few millimetres of boundary holds less
+    evidence than that about anything (4 points: 0.6 nats), and the fixed charge then took the
+    unplaced models' mass away and gave it to unknown (a 95 mm mesh section of 4 to 6 points a
+    grasp came back unknown at 0.73)."""
+    perfect = float(points * student_t_logpdf(np.array(0.0), spec.t_dof) / spec.points_per_dof)
+    return unknown - min(spec.missing_penalty, perfect - unknown)
 
 
 def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -> Posterior:
@@ -84,14 +110,18 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
         for e in evidence:
             placed = e.placements.get(name)
             if placed is None:
-                total += e.unknown_log_likelihood - spec.missing_penalty
+                total += e.missing
                 continue
             total += placed.log_likelihood
             worst[name] = max(worst.get(name, 0.0), novelty_statistic(placed.z1, placed.z2, spec))
             if is_novel(placed.z1, placed.z2, spec):
                 novel.add(name)
         scores[name] = log_prior_model + weight * total
+    unplaced = max(models_enrolled - len(names), 0)
+    if unplaced:
+        scores[UNPLACED] = np.log(unplaced) + log_prior_model + weight * sum(e.missing for e in evidence)
     probabilities = _normalise(scores)
+    rest = probabilities.pop(UNPLACED, 0.0)
     for name in novel:
         probabilities[UNKNOWN] += probabilities[name]
         probabilities[name] = 0.0
@@ -99,7 +129,7 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
     best = next((n for n in ranked if n != UNKNOWN), None)
     recognized = best if best is not None and ranked[best] >= spec.confidence else None
     confidence = ranked[recognized] if recognized is not None else ranked[UNKNOWN]
-    return Posterior(recognized, float(confidence), ranked, frozenset(novel), worst, len(evidence))
+    return Posterior(recognized, float(confidence), ranked, frozenset(novel), worst, len(evidence), float(rest))
 
 
 def grasp_weight(grasps: int, spec: MatchSpec) -> float:

@@ -93,7 +93,7 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
                 if placed is None:
                     placed = _worse_than_missing(e, name, spec)
             chosen.append(placed)
-            total += placed.log_likelihood if placed is not None else e.unknown_log_likelihood - spec.missing_penalty
+            total += placed.log_likelihood if placed is not None else e.missing
         if total > best_total:
             best_total, best = total, chosen
     return best
@@ -110,7 +110,7 @@ def _worse_than_missing(e: GraspEvidence, name: str, spec: MatchSpec) -> Placeme
     unknown), was charged the penalty. Charged its fit, unknown is at 0.999 (the other
     episode of the egg: 0.971, was 0.72)."""
     own = e.placements.get(name)
-    return own if own is not None and own.log_likelihood < e.unknown_log_likelihood - spec.missing_penalty else None
+    return own if own is not None and own.log_likelihood < e.missing else None
 
 
 def second_look(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec,

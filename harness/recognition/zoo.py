@@ -109,6 +109,13 @@ def mesh_shapes() -> list[ZooShape]:
             for number, across in MESH_SECTIONS]
 
 
+def mesh_names(folder: Path = ZOO_DIR) -> frozenset[str]:
+    """The names of the zoo's and the check set's mesh sections (for scores by source)."""
+    manifest = json.loads((folder / "zoo.json").read_text())
+    zoo = {e["name"] for e in manifest["shapes"] if e["kind"] == "mesh"}
+    return frozenset(zoo | {f"{p}check-{n}" for n, _ in CHECK_MESHES for p in ("", "u-")})
+
+
 def check_models() -> list[tuple[ObjectModel, bool]]:
     """The check set's models, each with whether it is enrolled. Generated from the meshes when
     asked for, not versioned: nothing is tuned on them, so nothing needs their exact points."""
