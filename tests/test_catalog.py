@@ -142,6 +142,8 @@ def test_an_object_that_is_not_enrolled_comes_out_unknown(capsys, tmp_path):
     assert status == 0, err
     report = json.loads(out)
     assert report["status"] == "ok" and report["recognized"] is None
-    # the candidates are still listed, each far from an answer; unknown holds the mass
+    # the candidates are still listed, each far from an answer; unknown holds most of the mass
+    # (the models the index left out keep their prior share less the missing charge)
     assert all(c["score"] < 0.05 for c in report["candidates"])
-    assert report["posterior"]["unknown"] > 0.95 and report["confidence"] == report["posterior"]["unknown"]
+    assert all(p < 0.05 for name, p in report["posterior"].items() if name != "unknown")
+    assert report["posterior"]["unknown"] > 0.8 and report["confidence"] == report["posterior"]["unknown"]
