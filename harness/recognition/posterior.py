@@ -42,6 +42,9 @@ class GraspEvidence:
     placements: dict[str, Placement]
     unknown_log_likelihood: float
     points: int
+    #: The log-likelihood charged to a model the index did not place in this grasp
+    #: (``missing_log_likelihood``).
+    missing: float
     #: What the placements were found from (signature, scales, normals), for a second look at
     #: models another grasp placed (``probabilistic.decide``); None when not kept.
     source: tuple | None = field(default=None, compare=False, repr=False)
@@ -49,9 +52,6 @@ class GraspEvidence:
     #: first orientation as the experimenter was asked to (``episode.presentations``); None
     #: when not known (``probabilistic.turn_consistent``).
     turn_deg: float | None = None
-    #: The log-likelihood charged to a model the index did not place in this grasp
-    #: (``missing_log_likelihood``).
-    missing: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -82,8 +82,7 @@ class Posterior:
 def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec,
                    source: tuple | None = None, turn_deg: float | None = None) -> GraspEvidence:
     unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
-    return GraspEvidence(placements, unknown, points, source, turn_deg,
-                         missing_log_likelihood(points, unknown, spec))
+    return GraspEvidence(placements, unknown, points, missing_log_likelihood(points, unknown, spec), source, turn_deg)
 
 
 def missing_log_likelihood(points: int, unknown: float, spec: MatchSpec) -> float:
@@ -92,8 +91,9 @@ def missing_log_likelihood(points: int, unknown: float, spec: MatchSpec) -> floa
     points (every residual 0) would have over unknown. The penalty says that being left out by the
     filter is evidence against a model; a grasp that shows a few millimetres of boundary holds less
     evidence than that about anything (4 points: 0.6 nats), and the fixed charge then took the
-    unplaced models' mass away and gave it to unknown (a 95 mm mesh section of 4 to 6 points a
-    grasp came back unknown at 0.73)."""
+    unplaced models' mass away and gave it to unknown (with ``fuse`` leaving the models no grasp
+    placed out, the check set's ``check-546``, 95 mm across, 4 to 6 points a grasp, came back
+    unknown at 0.73 in both episodes; keeping them and this charge, at 0.47 and 0.30)."""
     perfect = float(points * student_t_logpdf(np.array(0.0), spec.t_dof) / spec.points_per_dof)
     return unknown - min(spec.missing_penalty, perfect - unknown)
 
