@@ -91,7 +91,7 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
                 placed = placement_near(*e.source[:2], index, spec, e.source[2], ref.row, rotation, tolerance,
                                         e.placements.get(name), hits[k])
                 if placed is None:
-                    placed = _worse_than_missing(e, name, spec)
+                    placed = _worse_than_missing(e, name)
             chosen.append(placed)
             total += placed.log_likelihood if placed is not None else e.missing
         if total > best_total:
@@ -99,10 +99,10 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
     return best
 
 
-def _worse_than_missing(e: GraspEvidence, name: str, spec: MatchSpec) -> Placement | None:
+def _worse_than_missing(e: GraspEvidence, name: str) -> Placement | None:
     """What to charge ``name`` with in grasp ``e`` when no placement there agrees with the turn:
     its own placement, if that fits worse than the charge for a model the filter did not place
-    (``missing_penalty`` below unknown); else None, that charge. Without it a model whose best
+    (``GraspEvidence.missing``); else None, that charge. Without it a model whose best
     placement in a grasp is far off would pay less for having no turn-consistent one there than
     for fitting badly. On the zoo, three grasps of an unenrolled
     egg 100 mm long (``u-egg-40-22``) left an 80 mm cylinder the most probable answer (0.59,
