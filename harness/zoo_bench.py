@@ -24,12 +24,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 
 from harness.episode import grasp_seed, new_episode, run_grasp
+from harness.errors import HarnessError
 from harness.nightly.executors import run_local
 from harness.nightly.jobs import TrialJob
 from harness.recognition import probabilistic
@@ -220,22 +222,42 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="a match spec value, e.g. confidence=0.9")
     args = parser.parse_args(argv)
-    if args.command == "build":
-        only = args.only.split(",") if args.only else None
-        out = build(args.db, args.seeds, args.grasps, args.workers, only, args.first_seed, args.check)
-    else:
-        spec = resolve_spec(None).match
-        overrides = {}
-        for item in args.settings:
-            key, _, raw = item.partition("=")
-            current = getattr(spec, key)
-            overrides[key] = type(current)(raw) if not isinstance(current, str) else raw
-        spec = replace(spec, **overrides)
-        spec.validate()
-        out = evaluate_db(args.db, spec, tuple(int(g) for g in args.grasps.split(",")),
-                          TABLE_II if args.enrolled == "table2" else None, args.models)
+    try:
+        if args.command == "build":
+            only = args.only.split(",") if args.only else None
+            out = build(args.db, args.seeds, args.grasps, args.workers, only, args.first_seed, args.check)
+        else:
+            out = _evaluate(args, parser)
+    except HarnessError as error:
+        parser.exit(2, f"{parser.prog}: error: {error}\n")
     print(json.dumps(out, indent=1))
     return 0
+
+
+def _evaluate(args, parser: argparse.ArgumentParser) -> dict:
+    """``evaluate`` from its arguments; a bad one ends with argparse's one-line error, and a
+    database that does not exist is refused rather than created empty."""
+    for path in (args.db, args.models):
+        if path is not None and not Path(path).is_file():
+            parser.error(f"no database at {path}")
+    spec = resolve_spec(None).match
+    overrides = {}
+    for item in args.settings:
+        key, _, raw = item.partition("=")
+        if key not in {f.name for f in fields(spec)}:
+            parser.error(f"--set {item}: the match spec has no {key!r}")
+        current = getattr(spec, key)
+        try:
+            overrides[key] = type(current)(raw) if not isinstance(current, str) else raw
+        except ValueError:
+            parser.error(f"--set {item}: {key} must be a {type(current).__name__}")
+    try:
+        grasps = tuple(int(g) for g in args.grasps.split(","))
+    except ValueError:
+        parser.error(f"--grasps {args.grasps}: comma-separated whole numbers, e.g. 1,3")
+    spec = replace(spec, **overrides)
+    spec.validate()
+    return evaluate_db(args.db, spec, grasps, TABLE_II if args.enrolled == "table2" else None, args.models)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,6 @@
-"""``harness.zoo_bench build --check``: the check set's episodes against the zoo's catalogue."""
+"""``harness.zoo_bench``: the check set's build, scores by source, and bad arguments refused in one line."""
+
+import pytest
 
 from harness import zoo_bench
 from harness.recognition import zoo
@@ -28,3 +30,23 @@ def test_scores_by_source_split_the_mesh_sections_from_the_rest():
     assert split["family"]["top1"] == 2 and split["family"]["calibration"]["gap"] > 0.8
     assert "mistakes" not in split["mesh"]
     assert {"mesh-503", "check-509", "u-check-509"} <= zoo.mesh_names() and "circle-15" not in zoo.mesh_names()
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--set", "nosuch=1"], "no 'nosuch'"), (["--set", "confidence=abc"], "must be a float"),
+    (["--grasps", "x"], "whole numbers"), (["--set", "confidence=2"], "match.confidence"),
+])
+def test_evaluate_refuses_bad_arguments_in_one_line(tmp_path, capsys, args, says):
+    path = tmp_path / "z.sqlite"
+    open_db(str(path))
+    with pytest.raises(SystemExit) as stop:
+        zoo_bench.main(["evaluate", "--db", str(path), *args])
+    err = capsys.readouterr().err.strip()
+    assert stop.value.code == 2 and says in err and "Traceback" not in err and len(err.splitlines()) <= 3
+
+
+def test_evaluate_refuses_a_database_that_is_not_there_and_does_not_create_it(tmp_path, capsys):
+    path = tmp_path / "missing.sqlite"
+    with pytest.raises(SystemExit) as stop:
+        zoo_bench.main(["evaluate", "--db", str(path)])
+    assert stop.value.code == 2 and "no database at" in capsys.readouterr().err and not path.exists()
