@@ -45,9 +45,9 @@ class SensorSpec:
     #: Pad stiffness (N per m of indentation): estimates the indentation from the measured force,
     #: and sets the simulator's contact stiffness. A soft skin (1.9 mm at 3 N): one closing step
     #: (0.38 mm) then adds ~0.6 N, and rho = 1 mm changes the grip by ~0.8 N. The simulated distal
-    #: pad measures 1,530-1,590 N/m (force over the engine's indentation, ``python -m
-    #: harness.sim.sensing --calibrate``) along most of its length against curved shapes, so one
-    #: number serves; 2,100-3,100 in three 2 mm bins where Bullet holds extra contact points.
+    #: pad measures 1,510-1,590 N/m (force over the engine's indentation, ``python -m
+    #: harness.sim.sensing --calibrate``) in every 2 mm bin from the flat part's far end to the
+    #: tip against curved shapes, so one number serves.
     stiffness_n_per_m: float = 1600.0
     frame_rate_hz: float = 30.0
     #: The along-pad calibration of the distal pads: the contact estimate's bias (mm, estimate
@@ -55,9 +55,9 @@ class SensorSpec:
     #: fit (``harness.tactile.contact_row``). Built with ``python -m harness.sim.sensing
     #: --calibrate`` on shapes that are not the ones ``harness bench --only sensing`` judges.
     distal_u_bias: tuple[tuple[float, float], ...] = (
-        (-27.0, -0.18), (-17.0, -0.571), (-15.0, -0.049), (-13.0, -0.044), (-11.0, -0.094), (-9.0, 0.046),
-        (-7.0, -0.028), (-5.0, -0.378), (-3.0, -0.219), (-1.0, -0.281), (1.0, -0.114), (3.0, 0.001), (5.0, 0.002),
-        (7.0, 0.022), (9.0, 0.005), (11.0, 0.017))
+        (-27.0, 0.221), (-17.0, 0.051), (-15.0, 0.002), (-13.0, -0.05), (-11.0, -0.09), (-9.0, -0.046),
+        (-7.0, -0.029), (-5.0, -0.374), (-3.0, -0.222), (-1.0, -0.783), (1.0, -0.184), (3.0, -0.038), (5.0, 0.003),
+        (7.0, 0.015), (9.0, 0.03), (11.0, -0.216))
 
     def corrected_u(self, part: str, u_m: float) -> float:
         """The arc coordinate (m) with the pad's calibrated along-pad bias removed."""
@@ -89,6 +89,16 @@ class SimSpec:
 
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 100
+    #: PyBullet's ``contactBreakingThreshold``: Bullet's "contact breaking and merging
+    #: threshold", within which a new contact point replaces a cached one of the link's manifold
+    #: and beyond which a cached point is dropped. At Bullet's 0.02 a contact rolling along a
+    #: pad's flat part kept points that still pressed where it had been (2 mm of indentation on
+    #: a 40 mm circle presses ~25 mm of pad): the solver's force stayed 1.5-2.9 mm behind where
+    #: the object pressed, at the flat part's join with the tip (``harness.sim.sensing``; the
+    #: pads' p95 error against the solver's points 1.87 mm). From 0.05 to 1.0 the solver's
+    #: points agree with a fresh contact query (p95 0.73-0.80 mm, each with its own bias map);
+    #: 0.05 is the smallest of them.
+    contact_breaking_threshold: float = 0.05
     #: Physics steps after a move's profile has ended before the hand reports it done (then
     #: more until the joints are still): the servo closing its last error.
     settle_substeps: int = 0
@@ -111,7 +121,7 @@ class SimSpec:
 
     def validate(self) -> None:
         _non_negative(self, "settle_substeps")
-        _positive(self, "timestep_s", "solver_iterations", "object_mass_kg",
+        _positive(self, "timestep_s", "solver_iterations", "object_mass_kg", "contact_breaking_threshold",
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
         _at_most(self, solver_iterations=10_000, settle_substeps=10_000, contour_points=4096, points_per_contact=1000)
@@ -223,9 +233,11 @@ class ManipulationSpec:
     #: with the balanced pad stiffness (``World.balance_contacts``), true span and median
     #: reconstruction RMS of the default method: one cell pitch (3.4 mm) 32-35 deg for the
     #: cylinder and object-1; 2.5 mm 38-58 deg and 0.112 mm; half a cell (1.7 mm) 52-58 deg but
-    #: 0.214 mm, as the far contacts then reach the flat part of the pad, where the engine's
-    #: contact is spread over several manifold points (``harness.sim.sensing``). Checked beyond
-    #: Table II on the zoo and on issue 10's sizes and boxes (README, "Measured").
+    #: 0.214 mm, as the far contacts then reached the flat part of the pad, where the engine's
+    #: contact was spread over several manifold points (``harness.sim.sensing``). Checked beyond
+    #: Table II on the zoo and on issue 10's sizes and boxes (README, "Measured"). Since the
+    #: solver's contacts follow the object (``SimSpec.contact_breaking_threshold``) half a cell
+    #: names more of the zoo but one model wrong, surely (README): 2.5 mm stays.
     edge_margin_m: float = 0.0025
     #: A finger whose force falls below this after a move is losing its contact (rolling off a
     #: corner or a flat's end): the direction ends before the contact is gone.
@@ -282,8 +294,12 @@ class MatchSpec:
     #: The probabilistic matcher. ``recognized`` needs this posterior (and the novelty test).
     confidence: float = 0.95
     #: Per-point scale: this floor (what all passes share) with the sensor's localisation and
-    #: ``spread_weight`` x the spread of the passes in each bin (``uncertainty``).
-    sigma_floor_mm: float = 0.3
+    #: ``spread_weight`` x the spread of the passes in each bin (``uncertainty``). 0.35 since the
+    #: solver's contacts follow the object (``SimSpec.contact_breaking_threshold``): the passes
+    #: then agree more closely, and at 0.3 right answers of Table II at ``--noise high`` fell
+    #: short of the confidence (78 of 88 named, against 81 at 0.35 and 82 at 0.4; the zoo at 3
+    #: grasps 57, 59 and 60 of 88 named, 21, 22 and 20 of 22 unknowns rejected).
+    sigma_floor_mm: float = 0.35
     spread_weight: float = 2.0
     #: The measured surface normals (``normals``): the floor of their per-bin angle scale (the
     #: passes' spread in a bin widens it), and their weight against the distances in the

@@ -144,3 +144,18 @@ def test_a_placement_survives_storage_and_unplace_inverts_place(mirrored, rng):
     points = rng.normal(size=(20, 2)) * 30
     assert np.allclose(back.place(points), placed.place(points))
     assert np.allclose(back.unplace(back.place(points)), points)
+
+
+def test_the_turn_slack_grows_as_the_chord_between_p1_and_p2_shrinks():
+    """P1 sits on every other model sample, so the two-point placement may be turned by one
+    sample over the P1-P2 chord; P3 and P4 far away may miss by that much times their lever."""
+    from types import SimpleNamespace
+
+    from harness.recognition.match import START_STRIDE, _turn_slack
+
+    far = np.array([[70.0, -12.0], [72.0, 4.0]])
+    short = SimpleNamespace(extremes=np.vstack([[0.0, -4.5], [0.0, 4.5], far]))
+    long = SimpleNamespace(extremes=np.vstack([[0.0, -20.0], [0.0, 20.0], far]))
+    lever = np.hypot(72.0, 8.5)
+    assert _turn_slack(short, 1.0) == pytest.approx(START_STRIDE / 2 * lever / 9.0)
+    assert _turn_slack(long, 1.0) < _turn_slack(short, 1.0) / 4

@@ -295,11 +295,23 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec, rows: np
     parts = []
     # P1 and P2 may be only ~10 mm apart, so their noise turns the placement: P3 and P4, 70 mm
     # away, can land 2 mm off even for the right model. The strict tests follow the refinement.
-    limit = 2 * spec.point_tol_mm + index._grids.cell_mm
+    limit = 2 * spec.point_tol_mm + index._grids.cell_mm + _turn_slack(sig, h)
     for i, j in ((first, second), (second, first)):  # P1 at the start or at the end of the chord
         keep, miss = _f2_miss(sig, index, r, i, j, limit, cap_mm)
         parts.append(np.stack([e[keep] + miss, r[keep], i[keep], j[keep]], -1))
     return np.concatenate(parts) if parts else np.zeros((0, 4))
+
+
+def _turn_slack(sig: Signature, spacing_mm: float) -> float:
+    """How far P3 or P4 can land off even for the right model because P1 sits on a sample of the
+    model only every ``START_STRIDE`` samples: up to half that stride along the contour, which
+    turns the two-point placement by that over the P1-P2 chord, at the lever of the farther of
+    P3 and P4. Negligible for a long chord; for a short one (a grasp that rolled ~10 mm on a
+    sharp end) it is what lets the model be placed at all: a model enrolled from a trial's own
+    reconstruction, P1 and P2 9 mm apart and P3 70 mm away, missed by 5.1 mm against 5.0."""
+    chord = float(np.linalg.norm(sig.extremes[1] - sig.extremes[0]))
+    lever = float(np.max(np.linalg.norm(sig.extremes[2:] - sig.extremes[0], axis=1)))
+    return 0.5 * START_STRIDE * spacing_mm * lever / max(chord, spacing_mm)
 
 
 def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float, cap_mm: float = np.inf) -> tuple[np.ndarray, np.ndarray]:

@@ -49,7 +49,8 @@ class World:
         pb.resetSimulation(physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=sim.timestep_s, numSolverIterations=sim.solver_iterations,
-            deterministicOverlappingPairs=1, physicsClientId=self.client,
+            deterministicOverlappingPairs=1, contactBreakingThreshold=sim.contact_breaking_threshold,
+            physicsClientId=self.client,
         )
         pb.setGravity(0, 0, 0, physicsClientId=self.client)
         flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER
