@@ -95,9 +95,9 @@ class SimSpec:
     #: pad's flat part kept points that still pressed where it had been (2 mm of indentation on
     #: a 40 mm circle presses ~25 mm of pad): the solver's force stayed 1.5-2.9 mm behind where
     #: the object pressed, at the flat part's join with the tip (``harness.sim.sensing``; the
-    #: pads' p95 error against the solver's points 1.87 mm). From 0.05 to 1.0 the solver's
-    #: points agree with a fresh contact query (p95 0.73-0.80 mm, each with its own bias map);
-    #: 0.05 is the smallest of them.
+    #: pads' p95 error against the solver's points 1.87 mm). At 0.05 the solver's points agree
+    #: with a fresh contact query, and from 0.05 to 1.0 that p95 is 0.73-0.80 mm (each with its
+    #: own bias map); 0.05 is the smallest of them.
     contact_breaking_threshold: float = 0.05
     #: Physics steps after a move's profile has ended before the hand reports it done (then
     #: more until the joints are still): the servo closing its last error.
