@@ -109,24 +109,25 @@ def mesh_shapes() -> list[ZooShape]:
             for number, across in MESH_SECTIONS]
 
 
+def check_shapes() -> list[ZooShape]:
+    """The check set (``CHECK_MESHES``); every fourth is an unknown, named ``u-check-NNN``."""
+    return [ZooShape(f"{'' if k % 4 else 'u-'}check-{number}", "mesh", {"mesh": number, "across_mm": across},
+                     k % 4 != 0, "zoo check set") for k, (number, across) in enumerate(CHECK_MESHES)]
+
+
 def mesh_names(folder: Path = ZOO_DIR) -> frozenset[str]:
-    """The names of the zoo's and the check set's mesh sections (for scores by source)."""
+    """The names of the zoo's and the check set's mesh sections (for scores by source; a check
+    mesh under either name, enrolled or not)."""
     manifest = json.loads((folder / "zoo.json").read_text())
     zoo = {e["name"] for e in manifest["shapes"] if e["kind"] == "mesh"}
-    return frozenset(zoo | {f"{p}check-{n}" for n, _ in CHECK_MESHES for p in ("", "u-")})
+    return frozenset(zoo | {p + s.name.removeprefix("u-") for s in check_shapes() for p in ("", "u-")})
 
 
 def check_models() -> list[tuple[ObjectModel, bool]]:
     """The check set's models, each with whether it is enrolled. Generated from the meshes when
     asked for, not versioned: nothing is tuned on them, so nothing needs their exact points."""
-    out = []
-    for k, (number, across) in enumerate(CHECK_MESHES):
-        enrolled = k % 4 != 0
-        name = f"check-{number}" if enrolled else f"u-check-{number}"
-        contour = make_contour(mesh_section(number, across), name)
-        out.append((ObjectModel(name, "mesh", contour, DEFAULT_HEIGHT_MM, {"mesh": number, "across_mm": across},
-                                "zoo check set"), enrolled))
-    return out
+    return [(ObjectModel(s.name, s.kind, make_contour(mesh_section(s.params["mesh"], s.params["across_mm"]), s.name),
+                         DEFAULT_HEIGHT_MM, dict(s.params), s.note), s.enrolled) for s in check_shapes()]
 
 
 def mesh_section(number: int, across_mm: float, folder: Path | None = None) -> np.ndarray:
