@@ -74,9 +74,7 @@ class SensorSpec:
             raise ConfigError.about("sensor.dead_cell_fraction", "must be in [0, 1)")
         if not 0 < self.max_value <= 4095:
             raise ConfigError.about("sensor.max_value", "must be in 1..4095 (12-bit cells)")
-        bias = np.array(self.distal_u_bias, dtype=float).reshape(-1, 2)
-        if len(bias) and (np.any(np.diff(bias[:, 0]) <= 0) or not np.all(np.isfinite(bias))):
-            raise ConfigError.about("sensor.distal_u_bias", "needs increasing positions and finite biases")
+        _check_knots(self.distal_u_bias, "sensor.distal_u_bias")
 
 
 #: The fewest hull points of a simulated prism: fewer is not a solid the simulator can build.
@@ -467,6 +465,22 @@ def _coerce(value: Any, current: Any, name: str) -> Any:
             raise ConfigError.about(name, "must be a string")
         return value
     return value
+
+
+def _check_knots(value: Any, name: str) -> None:
+    """A calibration map: (position, value) pairs with increasing positions, all finite (or none).
+    A config file's malformed map (a triple, a string) is refused here in one line, not left to
+    fail in numpy mid-trial."""
+    try:
+        knots = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError.about(name, "must be a list of [position, value] pairs") from None
+    if knots.size == 0:
+        return
+    if knots.ndim != 2 or knots.shape[1] != 2:
+        raise ConfigError.about(name, "must be a list of [position, value] pairs")
+    if np.any(np.diff(knots[:, 0]) <= 0) or not np.all(np.isfinite(knots)):
+        raise ConfigError.about(name, "needs increasing positions and finite biases")
 
 
 def _positive(spec: Any, *names: str) -> None:

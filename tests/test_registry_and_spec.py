@@ -42,6 +42,10 @@ def test_toml_file_then_overrides(tmp_path):
     ("[grasp]\nforce_desired_n = 'strong'\n", "finite number"),
     ("[grasp]\nforce_desired_n = -1\n", "positive"),
     ("[grasp\n", "not valid TOML"),
+    ("[sensor]\ndistal_u_bias = [[1.0, 2.0, 3.0]]\n", "distal_u_bias must be a list of \\[position, value\\] pairs"),
+    ("[sensor]\ndistal_u_bias = 'abc'\n", "distal_u_bias must be a list of"),
+    ("[sensor]\ndistal_u_bias = [[1.0, 'x']]\n", "distal_u_bias must be a list of"),
+    ("[sensor]\ndistal_u_bias = [[2.0, 0.1], [1.0, 0.1]]\n", "needs increasing positions"),
 ])
 def test_bad_config_is_a_config_error(tmp_path, text, message):
     config = tmp_path / "bad.toml"
