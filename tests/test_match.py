@@ -159,3 +159,29 @@ def test_the_turn_slack_grows_as_the_chord_between_p1_and_p2_shrinks():
     lever = np.hypot(72.0, 8.5)
     assert _turn_slack(short, 1.0) == pytest.approx(START_STRIDE / 2 * lever / 9.0)
     assert _turn_slack(long, 1.0) < _turn_slack(short, 1.0) / 4
+
+
+def test_a_finger_that_pivoted_on_a_corner_gives_no_two_point_placement_and_no_nan(library):
+    """A sharp corner pressed into a pad does not roll: that finger's boundary is one point, so
+    P1 = P2 and the two-point placement has no direction. The invariant filter then places
+    nothing on it (the models are charged as unplaced) instead of computing NaN turns."""
+    import warnings
+
+    from harness.recognition import probabilistic
+    from harness.recognition.likelihood import forced_hits
+    from harness.recognition.uncertainty import uniform_scales
+
+    models, index = library
+    recon = _reconstruction(models["squircle"])
+    corner = np.repeat(recon.f1[:1], 6, axis=0)
+    pivoted = Reconstruction("test", corner, recon.f2, np.zeros(6), recon.arc2)
+    sig = signature(pivoted)
+    assert np.allclose(sig.extremes[0], sig.extremes[1])
+    spec = MatchSpec()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a NaN turn warns in numpy's divide and cast
+        assert match(sig, index, spec).recognized is None
+        scales = uniform_scales(sig, 0.4)
+        assert len(forced_hits(sig, scales, index, spec, frozenset(models))) == 0
+        posterior = probabilistic.decide([probabilistic.evidence(sig, scales, index, spec)], index, spec)
+    assert posterior.recognized is None and np.isfinite(list(posterior.probabilities.values())).all()

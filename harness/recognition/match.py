@@ -257,6 +257,13 @@ def _diameter(points: np.ndarray) -> float:
     return float(np.sqrt(((hull[:, None, :] - hull[None, :, :]) ** 2).sum(-1).max()))
 
 
+#: A finger whose boundary is one point (a sharp corner pressed into the pad pivots there
+#: instead of rolling: 13 of 324 zoo grasps with a 320-point hull) gives P1 = P2, and a
+#: two-point placement turning a model's chord onto a zero chord is undefined (its NaN turn left
+#: NaN placements among the forced ones). Below this chord the filter places nothing.
+DEGENERATE_CHORD_MM = 1e-6
+
+
 def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec, rows: np.ndarray | None = None,
                     cap_mm: float = np.inf) -> np.ndarray:
     """(k, 4) rows of (error, model row, P1 sample, P2 sample): the placements that pass the
@@ -272,6 +279,8 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec, rows: np
     if lo > hi:
         return np.zeros((0, 4))
     c12 = np.linalg.norm(sig.extremes[1] - sig.extremes[0])
+    if c12 < DEGENERATE_CHORD_MM:  # P1 = P2: no direction to turn a model onto (``DEGENERATE_CHORD_MM``)
+        return np.zeros((0, 4))
     starts = np.arange(0, index._stack.shape[1], START_STRIDE)
     # the fingers press across the object, so the extremes' cross distances lie below the
     # model's diameter and about its narrowest caliper width or above: models outside that
