@@ -85,7 +85,10 @@ MIN_CONTOUR_POINTS = 8
 class SimSpec:
     """PyBullet settings; the values follow ``shared/sim-notes.md`` and our own measurements."""
 
-    timestep_s: float = 1.0 / 240.0
+    #: One physics substep. 1/180 s: against 1/240 a quarter fewer substeps a trial, with the
+    #: same trials ok and the same recognition (README, "Measured"); at 1/120 s the zoo's
+    #: grasps dropped objects.
+    timestep_s: float = 1.0 / 180.0
     solver_iterations: int = 100
     #: PyBullet's ``contactBreakingThreshold``: Bullet's "contact breaking and merging
     #: threshold", within which a new contact point replaces a cached one of the link's manifold
@@ -142,11 +145,13 @@ class PlacementSpec:
     height_jitter_mm: float = 1.0
     #: The experimenter holds the object (gravity on) until the grasp takes it, up to this force.
     hold_force_n: float = 20.0
-    settle_steps: int = 240
+    #: How long the grasp alone holds the object after the experimenter lets go, before the
+    #: trial starts (s of simulated time, whatever the substep).
+    settle_s: float = 1.0
 
     def validate(self) -> None:
-        _non_negative(self, "orientation_jitter_deg", "height_jitter_mm", "settle_steps", "hold_force_n")
-        _at_most(self, settle_steps=100_000)
+        _non_negative(self, "orientation_jitter_deg", "height_jitter_mm", "settle_s", "hold_force_n")
+        _at_most(self, settle_s=600.0)
 
 
 @dataclass(frozen=True)

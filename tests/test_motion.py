@@ -6,7 +6,7 @@ import pytest
 from harness import sdh2
 from harness.motion import MoveProfile, move_time_s
 from harness.sim.hand import SimHand
-from harness.spec import TrialSpec
+from harness.spec import TrialSpec, build
 
 
 def _sampled(profile: MoveProfile, dt: float = 1e-4):
@@ -51,10 +51,23 @@ def test_simulated_joints_turn_no_faster_than_commanded_and_take_the_hand_s_time
         hand.move(target, 40.0)
         elapsed = hand.time_s() - t0
         expected = move_time_s(start, target, np.full(7, 40.0))
-        assert hand.max_joint_speed_deg_s <= 1.05 * 40.0
+        assert hand.max_joint_speed_deg_s <= 1.01 * 40.0
         assert hand.max_joint_speed_deg_s > 0.9 * 40.0  # it did cruise
         assert expected <= elapsed <= expected + 0.1  # then the joints come to rest
         np.testing.assert_allclose(hand.joint_angles()[[1, 2]], target[[1, 2]], atol=0.3)
+
+
+@pytest.mark.parametrize("timestep_s", [1 / 120, 1 / 180, 1 / 240])
+def test_the_servo_never_overshoots_the_commanded_speed_whatever_the_substep(timestep_s):
+    # Bullet's position motor, catching up its lag after the knuckle's 5,000 deg/s^2 ramp, ran
+    # 42.2 deg/s for 40 at 1/180 s and 42.3 at 1/120 before the servo's speed was capped.
+    spec = build(TrialSpec, {"sim": {"timestep_s": timestep_s}})
+    with SimHand(spec, seed=1) as hand:
+        target = hand.joint_angles()
+        target[0], target[1], target[2] = 30.0, -30.0, 40.0
+        hand.move(target, 40.0)
+        assert 0.9 * 40.0 < hand.max_joint_speed_deg_s <= 1.01 * 40.0
+        np.testing.assert_allclose(hand.joint_angles()[[0, 1, 2]], target[[0, 1, 2]], atol=0.3)
 
 
 def test_a_trial_reports_its_simulated_time_beside_the_hand_model():
@@ -70,6 +83,6 @@ def test_a_trial_reports_its_simulated_time_beside_the_hand_model():
     assert out["sim_s"] == out["hand_s"] > 0
     assert abs(out["sim_s"] - out["hand_model_s"]) <= 0.1 * out["hand_model_s"]
     assert out["commanded_velocity_deg_s"] == 40.0
-    assert out["max_joint_speed_deg_s"] <= 1.05 * out["commanded_velocity_deg_s"]
+    assert out["max_joint_speed_deg_s"] <= 1.01 * out["commanded_velocity_deg_s"]
     times = [s.hand_s for s in record.steps]
     assert times == sorted(times) and times[-1] - times[0] > 0

@@ -27,9 +27,9 @@ from harness.spec import TrialSpec
 #: Angles (deg) at start-up: axis 0 at 0, fingers straight, as the real hand powers up.
 HOME_DEG = np.zeros(sdh2.N_AXES)
 #: After a move's profile has ended, the joints still close their last servo error: the hand
-#: reports the move done once every axis turns slower than this (deg/s), within a cap of substeps.
+#: reports the move done once every axis turns slower than this (deg/s), within MAX_SETTLE_S.
 STILL_DEG_S = 1.0
-MAX_SETTLE_SUBSTEPS = 240
+MAX_SETTLE_S = 1.0
 #: How far below its placement the object may be (m): lower than LOWERED_M and touching no
 #: finger, or lower than FELL_M at all, it has left the hand (``SimHand.object_dropped``).
 LOWERED_M = 0.03
@@ -91,8 +91,8 @@ class SimHand(Hand):
         if self._hold is not None:
             self.object.release(self._hold)
             self._hold = None
-        self._step(self.spec.placement.settle_steps)
-        self.clock.add_wait(self.spec.placement.settle_steps * self.spec.sim.timestep_s)
+        self._step(self._substeps_in(self.spec.placement.settle_s))
+        self.clock.add_wait(self.spec.placement.settle_s)
 
     def object_truth(self) -> PlanarPose | None:
         """True pose of the object (the simulator's privilege; recorded to score estimates)."""
@@ -133,12 +133,13 @@ class SimHand(Hand):
         moving = np.flatnonzero(profile.axis_s > 0)
         n = math.ceil(profile.duration_s / dt - 1e-9)
         positions, velocities = profile.sampled(dt * np.arange(1, n + 1))
-        self.world.follow(positions, velocities, moving, self._substep)
+        limits = np.broadcast_to(np.asarray(velocity_deg_s, dtype=float), profile.velocity.shape)[moving]
+        self.world.follow(positions, velocities, moving, self._substep, limits)
         self.world.command(targets_deg)
         self._setpoint = np.array(targets_deg, dtype=float)
         self._step(self.spec.sim.settle_substeps)
-        extra = 0
-        while extra < MAX_SETTLE_SUBSTEPS and self._speed > STILL_DEG_S:
+        extra, cap = 0, self._substeps_in(MAX_SETTLE_S)
+        while extra < cap and self._speed > STILL_DEG_S:
             self._step(1)
             extra += 1
 
@@ -150,8 +151,11 @@ class SimHand(Hand):
     def _read_tactile_values(self) -> tuple[list[np.ndarray], float]:
         """The next frame the DSACON32m would send: the world runs on for one frame period (the
         hand holding still), then the pads are read as they are at that instant."""
-        self._step(max(1, round(1.0 / (self.sensor.frame_rate_hz * self.spec.sim.timestep_s))))
+        self._step(max(1, self._substeps_in(1.0 / self.sensor.frame_rate_hz)))
         return self.tactile.read(self.object), self.sim_time_s
+
+    def _substeps_in(self, seconds: float) -> int:
+        return round(seconds / self.spec.sim.timestep_s)
 
     def _clock_s(self) -> float:
         return self.sim_time_s

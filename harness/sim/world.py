@@ -98,19 +98,34 @@ class World:
         velocities = np.zeros(sdh2.N_AXES) if qd_deg_s is None else qd_deg_s
         self.follow(np.asarray(q_deg)[None], np.asarray(velocities)[None], axes, lambda: None)
 
-    def follow(self, q_deg: np.ndarray, qd_deg_s: np.ndarray, axes, step) -> None:
+    def follow(self, q_deg: np.ndarray, qd_deg_s: np.ndarray, axes, step, limit_deg_s=None) -> None:
         """Setpoints (n, 7) for ``axes``, one row per substep, with ``step()`` after each: a
         move's profile, as ``command`` row by row but converted once for the whole move (this
-        runs at every substep, and the conversions were a tenth of a trial's Python time)."""
+        runs at every substep, and the conversions were a tenth of a trial's Python time).
+
+        ``limit_deg_s`` (one per axis of ``axes``) caps the speed each servo drives its joint
+        at, as the SDH2's controller never turns an axis faster than commanded. Without the cap
+        Bullet's position motor, catching up the lag it built while the profile accelerated,
+        overshot the profile's speed by up to 5 % (42.2 deg/s for 40 at 1/180 s substeps)."""
         axes = np.asarray(axes, dtype=int)
         joints = [self.axis_joints[i] for i in axes]
         forces, gains = self.torques[axes].tolist(), [self.sim.position_gain] * len(axes)
+        if limit_deg_s is not None and self.powered:
+            self._cap_speed(joints, np.radians(np.asarray(limit_deg_s, dtype=float)).tolist())
         for q, qd in zip(np.radians(np.asarray(q_deg)[:, axes]).tolist(), np.radians(np.asarray(qd_deg_s)[:, axes]).tolist()):
             if self.powered:
                 pb.setJointMotorControlArray(self.hand, joints, pb.POSITION_CONTROL, targetPositions=q,
                                              targetVelocities=qd, forces=forces, positionGains=gains,
                                              physicsClientId=self.client)
             step()
+
+    def _cap_speed(self, joints: list[int], limits_rad_s: list[float]) -> None:
+        """Bullet keeps a motor's velocity clamp (its "rhs clamp") until it is set again, and
+        only the single-joint call sets it, so once per move is enough: the array calls of
+        every substep leave it (``tests/test_sim_joint_speed.py`` checks the speed)."""
+        for joint, limit in zip(joints, limits_rad_s):
+            pb.setJointMotorControl2(self.hand, joint, pb.POSITION_CONTROL, maxVelocity=max(limit, 1e-6),
+                                     physicsClientId=self.client)
 
     def power(self, on: bool) -> None:
         """Powered off, the servos exert nothing: the fingers go limp as on the real hand."""
