@@ -77,6 +77,9 @@ class SensorSpec:
         _check_knots(self.distal_u_bias, "sensor.distal_u_bias")
 
 
+#: The longest physics substep accepted (s): beyond it the pads' springs and the servos are
+#: integrated too coarsely to hold an object.
+MAX_TIMESTEP_S = 0.01
 #: The fewest hull points of a simulated prism: fewer is not a solid the simulator can build.
 MIN_CONTOUR_POINTS = 8
 
@@ -126,6 +129,9 @@ class SimSpec:
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
         _at_most(self, solver_iterations=10_000, settle_substeps=10_000, contour_points=4096, points_per_contact=1000)
+        if self.timestep_s > MAX_TIMESTEP_S:
+            raise ConfigError.about("sim.timestep_s", f"must be at most {MAX_TIMESTEP_S} s (the grasp was "
+                                    "measured up to 1/120 s, where the zoo's grasps already dropped objects)")
         if self.contour_points < MIN_CONTOUR_POINTS:
             raise ConfigError.about("sim.contour_points", f"must be at least {MIN_CONTOUR_POINTS} (a prism needs a hull)")
 
