@@ -110,22 +110,27 @@ class World:
         axes = np.asarray(axes, dtype=int)
         joints = [self.axis_joints[i] for i in axes]
         forces, gains = self.torques[axes].tolist(), [self.sim.position_gain] * len(axes)
-        if limit_deg_s is not None and self.powered:
-            self._cap_speed(joints, np.radians(np.asarray(limit_deg_s, dtype=float)).tolist())
+        caps = None if limit_deg_s is None else np.radians(np.asarray(limit_deg_s, dtype=float)).tolist()
         for q, qd in zip(np.radians(np.asarray(q_deg)[:, axes]).tolist(), np.radians(np.asarray(qd_deg_s)[:, axes]).tolist()):
             if self.powered:
                 pb.setJointMotorControlArray(self.hand, joints, pb.POSITION_CONTROL, targetPositions=q,
                                              targetVelocities=qd, forces=forces, positionGains=gains,
                                              physicsClientId=self.client)
+                if caps is not None:
+                    self._cap_speed(joints, q, qd, forces, gains, caps)
+                    caps = None
             step()
 
-    def _cap_speed(self, joints: list[int], limits_rad_s: list[float]) -> None:
-        """Bullet keeps a motor's velocity clamp (its "rhs clamp") until it is set again, and
-        only the single-joint call sets it, so once per move is enough: the array calls of
-        every substep leave it (``tests/test_sim_joint_speed.py`` checks the speed)."""
-        for joint, limit in zip(joints, limits_rad_s):
-            pb.setJointMotorControl2(self.hand, joint, pb.POSITION_CONTROL, maxVelocity=max(limit, 1e-6),
-                                     physicsClientId=self.client)
+    def _cap_speed(self, joints: list[int], q: list[float], qd: list[float], forces: list[float],
+                   gains: list[float], limits_rad_s: list[float]) -> None:
+        """The move's first setpoints again, one joint at a time with the speed cap: Bullet keeps
+        a motor's velocity clamp (its "rhs clamp") until it is set again, and only the single-joint
+        call sets it, so once per move is enough; the array calls of the later substeps leave it
+        (``tests/test_motion.py`` checks the speed)."""
+        for joint, target, speed, force, gain, limit in zip(joints, q, qd, forces, gains, limits_rad_s):
+            pb.setJointMotorControl2(self.hand, joint, pb.POSITION_CONTROL, targetPosition=target,
+                                     targetVelocity=speed, force=force, positionGain=gain,
+                                     maxVelocity=max(limit, 1e-6), physicsClientId=self.client)
 
     def power(self, on: bool) -> None:
         """Powered off, the servos exert nothing: the fingers go limp as on the real hand."""
