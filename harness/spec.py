@@ -88,9 +88,10 @@ MIN_CONTOUR_POINTS = 8
 class SimSpec:
     """PyBullet settings; the values follow ``shared/sim-notes.md`` and our own measurements."""
 
-    #: One physics substep. 1/180 s: against 1/240 a quarter fewer substeps a trial, with the
-    #: same trials ok and the same recognition (README, "Measured"); at 1/120 s the zoo's
-    #: grasps dropped objects.
+    #: One physics substep. 1/180 s: against 1/240 a quarter fewer substeps a trial, as many
+    #: zoo trials ok, and the zoo's recognition within two episodes either way over two pairs
+    #: of seeds (README, "Recognition on the shape zoo"); at 1/120 s the zoo's grasps dropped
+    #: objects.
     timestep_s: float = 1.0 / 180.0
     solver_iterations: int = 100
     #: PyBullet's ``contactBreakingThreshold``: Bullet's "contact breaking and merging
