@@ -72,7 +72,6 @@ def test_the_servo_never_overshoots_the_commanded_speed_whatever_the_substep(tim
 
 def test_a_trial_reports_its_simulated_time_beside_the_hand_model():
     from harness.recognition.models import find_builtin
-    from harness.spec import build
     from harness.trial import run_trial, summary
 
     spec = build(TrialSpec, {"manipulation": {"cycles": 1}})

@@ -133,8 +133,7 @@ class SimHand(Hand):
         moving = np.flatnonzero(profile.axis_s > 0)
         n = math.ceil(profile.duration_s / dt - 1e-9)
         positions, velocities = profile.sampled(dt * np.arange(1, n + 1))
-        limits = np.broadcast_to(np.asarray(velocity_deg_s, dtype=float), profile.velocity.shape)[moving]
-        self.world.follow(positions, velocities, moving, self._substep, limits)
+        self.world.follow(positions, velocities, moving, self._substep, velocity_deg_s[moving])
         self.world.command(targets_deg)
         self._setpoint = np.array(targets_deg, dtype=float)
         self._step(self.spec.sim.settle_substeps)
