@@ -56,28 +56,42 @@ def bench_tactile(frames: int = 2000) -> dict[str, float]:
     }
 
 
-def bench_trial(seed: int = 1) -> dict[str, float]:
-    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored: wall and CPU
-    time, the simulated hand time (the joints at the hand's speed) and the controller model's,
-    and their ratios."""
+def bench_trial(seed: int = 1, runs: int = 3) -> dict[str, float]:
+    """A whole default trial on the cylinder (grasp, 3 cycles, release), not stored, run ``runs``
+    times (the same trial bit for bit): wall and CPU time, the simulated hand time (the joints
+    at the hand's speed) and the controller model's, and their ratios, of the fastest run (as
+    timeit takes the best: the others measure this VM's neighbours) and of the median run; and
+    the fastest run split into PyBullet's physics steps and the rest (our Python: tactile reads,
+    planning, the speed cap and the stiffness share per substep)."""
     from harness.sim.hand import SimHand
     from harness.trial import run_trial
 
     spec = TrialSpec()
-    cpu = time.process_time()
-    with SimHand(spec, seed=seed) as hand:
-        record = run_trial(hand, find_builtin("cylinder"), spec, seed)
-    cpu = time.process_time() - cpu
+    timed = []
+    for _ in range(runs):
+        cpu = time.process_time()
+        with SimHand(spec, seed=seed) as hand:
+            record = run_trial(hand, find_builtin("cylinder"), spec, seed)
+            physics_s, substeps = hand.world.physics_s, hand.substeps
+        timed.append((record.wall_s, time.process_time() - cpu, physics_s, substeps, record))
+    wall, cpu, physics_s, substeps, record = min(timed, key=lambda t: t[0])
+    median_wall = float(np.median([t[0] for t in timed]))
     return {
         "trial_status": record.status,
         "trial_steps": record.moves,
-        "trial_wall_s": round(record.wall_s, 3),
+        "trial_runs": runs,
+        "trial_wall_s": round(wall, 3),
         "trial_cpu_s": round(cpu, 3),
         "trial_hand_s": round(record.hand_s, 3),
         "trial_hand_model_s": round(record.hand_model_s, 3),
-        "trial_hand_over_wall": round(record.hand_s / record.wall_s, 2),
+        "trial_hand_over_wall": round(record.hand_s / wall, 2),
+        "trial_hand_over_wall_median": round(record.hand_s / median_wall, 2),
         "trial_hand_over_cpu": round(record.hand_s / cpu, 2),
-        "trial_step_ms": round(1000 * record.wall_s / max(1, record.moves + record.grasp_steps), 3),
+        "trial_step_ms": round(1000 * wall / max(1, record.moves + record.grasp_steps), 3),
+        "trial_substeps": int(substeps),
+        "trial_physics_s": round(physics_s, 3),
+        "trial_physics_step_us": round(1e6 * physics_s / max(1, substeps), 1),
+        "trial_other_s": round(wall - physics_s, 3),
     }
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 import numpy as np
 import pybullet as pb
@@ -66,6 +67,9 @@ class World:
         self.torques = np.array([sdh2.TORQUE_KNUCKLE, sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL,
                                  sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL, sdh2.TORQUE_PROXIMAL, sdh2.TORQUE_DISTAL])
         self._points: dict[int, int] = {}  # hand link -> penetrating points its stiffness is shared by
+        #: Wall time spent in PyBullet's physics steps so far (s): ``harness bench`` splits a
+        #: trial's time into the engine's and ours with it.
+        self.physics_s = 0.0
         self._configure_hand()
         self.powered = True
 
@@ -146,8 +150,10 @@ class World:
         self._points[link] = points
 
     def step(self, n: int = 1) -> None:
+        start = time.perf_counter()
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
+        self.physics_s += time.perf_counter() - start
 
     def balance_contacts(self, body: int) -> None:
         """Share each hand link's stiffness among its penetrating points against ``body`` now.
