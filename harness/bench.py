@@ -198,7 +198,9 @@ def bench_nightly(seeds: int = 2) -> dict[str, float]:
 
 def bench_sensing() -> dict[str, float]:
     """Contact localisation: the pads' object-surface contact against the engine's, over grasps
-    from five preshapes and 120 manipulation steps each, on shapes the calibration never saw."""
+    from five preshapes and 120 manipulation steps each, on shapes the calibration never saw; and
+    both against the exact contour's deepest point into the pad (contact_error_exact_*: the
+    estimate's, engine_error_exact_*: the engine's own, from its collision hull's facets)."""
     from harness.sim.sensing import collect, figures
 
     return figures(collect())

@@ -85,6 +85,16 @@ class PadLayout:
             normal = np.where(flat[..., None], normal, arc_normal)
         return point, normal
 
+    def depth_below(self, local_xz: np.ndarray) -> np.ndarray:
+        """How far (m) link-frame points (..., 2) lie inside the pad's undeformed surface: below
+        the flat part, or inside the tip's arc beyond it (negative outside)."""
+        local_xz = np.asarray(local_xz, dtype=float)
+        x, z = local_xz[..., 0], local_xz[..., 1]
+        flat = self.half_thickness - x
+        if self.tip_radius <= 0.0:
+            return flat
+        return np.where(z <= self.z_flat_end, flat, self.tip_radius - np.hypot(x, z - self.z_flat_end))
+
     def u_of(self, local_xz: np.ndarray) -> np.ndarray:
         """Arc coordinate of the surface point nearest to (..., 2) link-frame points (x, z)."""
         local_xz = np.asarray(local_xz, dtype=float)

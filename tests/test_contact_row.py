@@ -85,6 +85,32 @@ def test_the_engine_contact_follows_a_large_circle_rolling_onto_the_tip():
     assert np.median(junction_errors(0.02)) > 1.0e-3
 
 
+def test_the_exact_contact_lies_on_the_contour_where_it_presses_deepest_into_the_pad():
+    """``exact_contacts``, the reference the engine's contact is judged against too: on a held
+    40 mm cylinder each finger's point is on the circle, a little inside the pad, and the engine's
+    contact (its 160-point hull) is near it."""
+    from harness import kinematics
+    from harness.grasp import run_grasp
+    from harness.recognition.models import find_builtin
+    from harness.sim.contact_truth import exact_contacts, true_contacts
+    from harness.sim.hand import SimHand
+    from harness.spec import TrialSpec
+
+    spec = TrialSpec()
+    with SimHand(spec, seed=1) as hand:
+        run_grasp(hand, find_builtin("cylinder"), spec)
+        hand.let_go()
+        exact, engine = exact_contacts(hand), true_contacts(hand)
+        centre, _ = hand.object.world_pose()
+    assert {(0, "distal"), (2, "distal")} <= set(exact)
+    for key in ((0, "distal"), (2, "distal")):
+        point, depth = exact[key]
+        in_plane = kinematics.grasp_plane(point) - kinematics.grasp_plane(centre)  # the extrusion axis left out
+        assert abs(np.linalg.norm(in_plane) - 0.040) < 5e-5
+        assert 0.0 < depth < 0.004
+        assert np.linalg.norm(point - engine[key][0]) < 1.5e-3
+
+
 def test_every_preshape_the_sensing_bench_grasps_from_is_a_valid_grasp():
     from dataclasses import replace
 

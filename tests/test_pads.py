@@ -54,3 +54,12 @@ def test_u_of_inverts_surface(name):
     assert pad.u_of(points) == pytest.approx(u, abs=1e-12)
     # a point pushed inside along the normal still maps to the same u
     assert pad.u_of(points - 0.001 * normals) == pytest.approx(u, abs=1e-12)
+
+
+def test_depth_below_is_how_far_a_point_lies_inside_the_flat_part_or_the_tip():
+    pad = PAD_BY_NAME["finger0_distal"]
+    u = np.linspace(pad.u_range[0], pad.u_range[1], 41)  # flat part, the bend and the tip
+    point, normal = pad.surface(u)
+    assert np.allclose(pad.depth_below(point), 0.0, atol=1e-12)
+    assert np.allclose(pad.depth_below(point - 0.002 * normal), 0.002, atol=1e-12)
+    assert np.allclose(pad.depth_below(point + 0.001 * normal), -0.001, atol=1e-12)

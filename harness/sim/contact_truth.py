@@ -8,6 +8,11 @@ taken on the object's surface (``positionOnB``: the object is body B here), in t
 ``fresh_contacts`` asks the engine again instead (``getClosestPoints``: a new narrow-phase query
 that remembers nothing), its penetrating points weighted by depth: a diagnostic of how much of
 the pads' error on the flat part is the solver manifold's memory of where the contact was.
+
+``exact_contacts`` is the geometry the engine approximates: the point of the exact contour (not
+the collision hull of ``SimSpec.contour_points``) that presses deepest into each pad's surface,
+at the object's pose. Against it the engine's own contact shows the hull's facets, and the
+pads' estimate shows what is left of its error without them (``harness.sim.sensing``).
 """
 
 from __future__ import annotations
@@ -15,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 
-from harness import sdh2
+from harness import kinematics, sdh2
+from harness.pads import PADS
 
 
 def true_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
@@ -39,6 +45,32 @@ def fresh_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
                                                            physicsClientId=world.client) if c[8] < 0.0]
 
     return _weighted_per_pad(world, query)
+
+
+def exact_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
+    """(finger index 0 or 2, pad part) -> (palm-frame point (m), depth (m)) of the exact contour's
+    deepest point below each pad's undeformed surface, over the pad's cells, for pads it presses
+    into."""
+    if hand.object is None:
+        return {}
+    position, rotation = hand.object.world_pose()
+    contour = hand.object.geometry.contour_m
+    points = np.c_[contour, np.zeros(len(contour))] @ rotation.T + position
+    poses = kinematics.pad_link_poses(hand.joint_angles())
+    out = {}
+    for layout in PADS:
+        if layout.finger not in (sdh2.FINGER0.index, sdh2.FINGER2.index):
+            continue
+        pose = poses[layout.matrix_index]
+        local = (points - pose[:3, 3]) @ pose[:3, :3]
+        depth = layout.depth_below(local[:, [0, 2]])
+        lo, hi = layout.u_range
+        u = layout.u_of(local[:, [0, 2]])
+        depth[(u < lo) | (u > hi)] = -np.inf  # beyond the pad's cells (another link, or nothing)
+        deepest = int(np.argmax(depth))
+        if depth[deepest] > 0.0:
+            out[layout.finger, layout.part] = (pose[:3, :3] @ local[deepest] + pose[:3, 3], float(depth[deepest]))
+    return out
 
 
 def _weighted_per_pad(world, points_of) -> dict[tuple[int, str], tuple[np.ndarray, float]]:

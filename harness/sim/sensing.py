@@ -24,7 +24,7 @@ from harness.errors import HarnessError
 from harness.grasp import run_grasp
 from harness.recognition.models import ObjectModel
 from harness.recognition.shapes import build_shape
-from harness.sim.contact_truth import fresh_contacts, true_contacts
+from harness.sim.contact_truth import exact_contacts, fresh_contacts, true_contacts
 from harness.sim.hand import SimHand
 from harness.spec import TrialSpec
 from harness.trial import Controller, Stop, TrialRecord
@@ -52,6 +52,11 @@ class ContactSample:
     u_true: float  # the engine's contact, as an arc coordinate on the same pad (m)
     depth_true_m: float  # how deep the engine's contact lies below the undeformed pad surface
     values: np.ndarray  # the pad's cell values, to compare estimators on the same frames
+    #: The estimate's distance (m, grasp plane) from the exact contour's deepest point into the
+    #: pad (``contact_truth.exact_contacts``), and the engine's contact's from it: NaN where no
+    #: reference was asked for, or the exact contour does not reach the pad.
+    exact_error_m: float = float("nan")
+    engine_exact_m: float = float("nan")
 
     @property
     def error_m(self) -> float:
@@ -71,9 +76,11 @@ TIP_ANGLES_DEG = (-30.0, -15.0, 0.0, 22.5, 30.0)
 
 
 def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: TrialSpec | None = None,
-            tip_angles_deg=TIP_ANGLES_DEG, min_force_n: float = 0.5, truth=true_contacts) -> list[ContactSample]:
+            tip_angles_deg=TIP_ANGLES_DEG, min_force_n: float = 0.5, truth=true_contacts,
+            reference=exact_contacts) -> list[ContactSample]:
     """Samples over the grasp and ``steps`` manipulation steps of each shape from each preshape,
-    judged against ``truth`` (the solver's contact points, or ``fresh_contacts``)."""
+    judged against ``truth`` (the solver's contact points, or ``fresh_contacts``), and both the
+    estimate and ``truth`` against ``reference`` (the exact contour's contact; None: not)."""
     base = spec or TrialSpec()
     samples: list[ContactSample] = []
     for kind, params in shapes:
@@ -81,7 +88,7 @@ def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: Tri
         for tip in tip_angles_deg:
             spec = replace(base, grasp=replace(base.grasp, tip_angle_deg=float(tip))).validate()
             with SimHand(spec, seed=seed) as hand:
-                _watch(hand, model.name, samples, min_force_n, truth)
+                _watch(hand, model.name, samples, min_force_n, truth, reference)
                 try:
                     run_grasp(hand, model, spec)
                     hand.let_go()
@@ -93,13 +100,16 @@ def collect(shapes=EVALUATION_SHAPES, seed: int = 1, steps: int = 120, spec: Tri
     return samples
 
 
-def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n: float, truth) -> None:
-    """Compare every frame the hand reads with the engine's contacts at that instant."""
+def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n: float, truth,
+           reference=None) -> None:
+    """Compare every frame the hand reads with the engine's contacts at that instant (and both
+    with ``reference``'s)."""
     read = hand.read_tactile
 
     def read_and_compare():
         frame = read()
         engine = truth(hand)
+        exact = reference(hand) if reference is not None else {}
         pair = hand.contact_points(frame)
         for finger, contact in ((0, pair.p1), (2, pair.p2)):
             if contact is None or contact.pad.force_n < min_force_n:
@@ -113,12 +123,21 @@ def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n:
             local = pose[:3, :3].T @ (point - pose[:3, 3])
             u_true = float(layout.u_of(local[[0, 2]]))
             surface, normal = (a.ravel() for a in layout.surface(u_true))
+            gaps = _gaps(contact.surface, kinematics.grasp_plane(point), exact.get((finger, layout.part)))
             samples.append(ContactSample(shape, finger, layout.part, contact.u, float(error @ contact.tangent),
                                          float(error @ contact.normal), contact.pad.force_n, u_true,
-                                         float((surface - local[[0, 2]]) @ normal), contact.pad.values.copy()))
+                                         float((surface - local[[0, 2]]) @ normal), contact.pad.values.copy(), *gaps))
         return frame
 
     hand.read_tactile = read_and_compare
+
+
+def _gaps(estimate: np.ndarray, engine: np.ndarray, exact) -> tuple[float, float]:
+    """(estimate, engine) distances from the exact contact in the grasp plane (m); NaN without one."""
+    if exact is None:
+        return float("nan"), float("nan")
+    reference = kinematics.grasp_plane(exact[0])
+    return float(np.linalg.norm(estimate - reference)), float(np.linalg.norm(engine - reference))
 
 
 def figures(samples: list[ContactSample]) -> dict[str, float]:
@@ -135,7 +154,23 @@ def figures(samples: list[ContactSample]) -> dict[str, float]:
         "contact_error_along_median_mm": round(float(np.median(along)), 3),
         "contact_error_normal_median_mm": round(float(np.median(normal)), 3),
         "contact_u_span_mm": round(1000.0 * (max(s.u for s in samples) - min(s.u for s in samples)), 1),
+        **_exact_figures(samples),
     }
+
+
+def _exact_figures(samples: list[ContactSample]) -> dict[str, float]:
+    """Against the exact contour's contact: the estimate's error, and the engine's own (its hull's
+    facets), over the samples that have one."""
+    paired = [s for s in samples if np.isfinite(s.exact_error_m)]
+    if not paired:
+        return {}
+    out: dict[str, float] = {"contact_exact_samples": len(paired)}
+    for name, values in (("contact_error_exact", [s.exact_error_m for s in paired]),
+                         ("engine_error_exact", [s.engine_exact_m for s in paired])):
+        mm = np.array(values) * 1000.0
+        out[f"{name}_median_mm"] = round(float(np.median(mm)), 3)
+        out[f"{name}_p95_mm"] = round(float(np.percentile(mm, 95)), 3)
+    return out
 
 
 def bias_table(samples: list[ContactSample], part: str = "distal", bin_mm: float = 2.0,
