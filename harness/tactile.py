@@ -88,11 +88,13 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
         return PadReading(layout, np.zeros(values.shape, np.uint16), 0.0, None, None, None, None, None, None, 0.0)
     values = live_values(layout, values)
     total = float(values.sum(dtype=np.int64))
-    force = total / sensor.counts_per_newton
     if total <= 0.0:
         return PadReading(layout, values, 0.0, None, None, None, None, None, None, 0.0)
-    weights = values.astype(float)
-    rc = np.array([contact_row(layout, weights), weights.sum(axis=0) @ _ARANGE[: values.shape[1]] / total])
+    whole = values.astype(float)
+    weights = contact_patch(layout, whole)
+    patch_total = total if weights is whole else float(weights.sum())
+    force = patch_total / sensor.counts_per_newton
+    rc = np.array([contact_row(layout, weights), weights.sum(axis=0) @ _ARANGE[: values.shape[1]] / patch_total])
     u = float(sensor.corrected_u(layout.part, float(layout.row_u(rc[0]))))
     y = float(layout.col_y(rc[1]))
     (px, pz), (nx, nz) = (a.ravel() for a in layout.surface(u))
@@ -108,11 +110,48 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
                       centroid_hand, normal_hand, indentation, tangent_hand)
 
 
+def contact_patch(layout: PadLayout, weights: np.ndarray) -> np.ndarray:
+    """The pad's values without the rows that are noise: of the runs of rows with any value, the
+    one around the row whose mean value peaks, and every other run whose own peak reaches
+    ``PATCH_SHARE`` of that row's (a concave object bridging the pad presses it in two places).
+
+    A noisy cell that passes the threshold away from the contact would otherwise pull the
+    centroid (and the row vertex, where it falls back to the centroid) towards itself: at
+    ``--noise high`` (10 counts of noise against a 12-count threshold) about one cell in nine
+    passes on its own. Such cells also added to the pad's force, so to the indentation the
+    contact point is moved in by, and so to every reconstructed point (``--noise high``: a
+    reconstruction RMS of 0.23-0.31 mm on Table II, 0.07-0.12 with the patch; README).
+    So the contact's place, force and indentation are the patch's; ``values`` stay the pad's."""
+    means = row_means(layout, weights)
+    peak = float(means.max())
+    keep = np.zeros(len(means), dtype=bool)
+    lit = np.flatnonzero(means > 0.0)
+    for run in np.split(lit, np.flatnonzero(np.diff(lit) > 1) + 1):
+        keep[run] = means[run].max() >= PATCH_SHARE * peak
+    if keep[lit].all():
+        return weights  # nothing to leave out
+    patch = weights.copy()
+    patch[~keep] = 0.0
+    return patch
+
+
+#: A run of rows apart from the contact's is a second contact, not noise, when its peak row's
+#: mean reaches this share of the contact's (a noise cell of 12-30 counts alone in a row of six
+#: makes a mean of 2-5 counts).
+PATCH_SHARE = 0.1
+
+
 #: Rows whose mean value reaches this share of the peak row's take part in the vertex fit
 #: (measured on the calibration shapes, ``harness.sim.sensing``: 0.1 beat 0.2, 0.35 and 3 rows).
 FIT_SHARE = 0.1
 #: A fitted parabola that falls by less than this share of the peak over the lit rows is no peak.
 FLAT_DROP = 0.2
+
+
+def row_means(layout: PadLayout, weights: np.ndarray) -> np.ndarray:
+    """Each row's mean value over its live cells (the tip rows have four, the flat rows six)."""
+    live = layout.live_mask.sum(axis=1)
+    return np.divide(weights.sum(axis=1), live, out=np.zeros(len(live)), where=live > 0)
 
 
 def contact_row(layout: PadLayout, weights: np.ndarray) -> float:
@@ -127,8 +166,7 @@ def contact_row(layout: PadLayout, weights: np.ndarray) -> float:
     rows, no clear fall from the middle as under a flat face, or a vertex outside the lit rows),
     the centroid of the row means is used.
     """
-    live = layout.live_mask.sum(axis=1)
-    means = np.divide(weights.sum(axis=1), live, out=np.zeros(len(live)), where=live > 0)
+    means = row_means(layout, weights)
     rows = np.arange(len(means), dtype=float)
     centroid = float(means @ rows / means.sum())
     lit = np.flatnonzero(means >= FIT_SHARE * means.max())

@@ -43,6 +43,42 @@ def test_a_flat_face_pressed_evenly_is_centred_by_its_centroid():
     assert contact_row(PROXIMAL, values) == pytest.approx(6.0, abs=1e-9)
 
 
+@pytest.mark.parametrize("centre, stray_row", [(9.4, 2), (5.5, 12), (3.0, 11)])
+def test_a_noise_cell_away_from_the_contact_does_not_move_it(centre, stray_row):
+    """At ``--noise high`` a cell passes the threshold on noise alone about one time in nine; one
+    alone in a row apart from the patch must not pull the contact (it moved it millimetres), nor
+    add to the contact's force and so to the indentation the contact point is moved in by."""
+    from harness.spec import SensorSpec
+    from harness.tactile import summarise_pad
+
+    clean = np.rint(_pressed(DISTAL, centre, 2.5))
+    stray = clean.copy()
+    assert not clean[stray_row].any()
+    stray[stray_row, 2] = 25.0
+    a, b = (summarise_pad(DISTAL, v, SensorSpec()) for v in (clean, stray))
+    assert b.centroid_uv == pytest.approx(a.centroid_uv, abs=1e-12)
+    assert b.force_n == a.force_n and b.indentation_m == a.indentation_m
+    assert np.array_equal(b.values, stray)  # the reading keeps every cell
+
+
+def test_the_patch_is_the_values_themselves_when_nothing_lies_outside_it():
+    from harness.tactile import contact_patch
+
+    values = _pressed(DISTAL, 7.75, 2.5)
+    assert contact_patch(DISTAL, values) is values
+    values[1, 2] = 20.0
+    patch = contact_patch(DISTAL, values)
+    assert patch[1, 2] == 0.0 and np.array_equal(patch[4:], values[4:])
+
+
+def test_a_second_contact_on_the_pad_is_kept():
+    """A concave object bridging the pad presses it in two places: both are the contact."""
+    from harness.tactile import contact_patch
+
+    two = _pressed(DISTAL, 2.5, 1.5) + _pressed(DISTAL, 9.5, 1.5, peak=250.0)
+    assert contact_patch(DISTAL, two) is two
+
+
 def test_pads_locate_contacts_from_the_flat_part_to_the_tip_on_shapes_they_were_not_calibrated_on():
     """The estimate against the engine's contacts, from three preshapes, on an evaluation shape."""
     from harness.sim import sensing
