@@ -123,9 +123,11 @@ def contact_patch(layout: PadLayout, weights: np.ndarray) -> np.ndarray:
     reconstruction RMS of 0.23-0.31 mm on Table II, 0.07-0.12 with the patch; README).
     So the contact's place, force and indentation are the patch's; ``values`` stay the pad's."""
     means = row_means(layout, weights)
+    lit = np.flatnonzero(means > 0.0)
+    if lit[-1] - lit[0] + 1 == len(lit):
+        return weights  # one unbroken run, the peak's: the common case, on every frame
     peak = float(means.max())
     keep = np.zeros(len(means), dtype=bool)
-    lit = np.flatnonzero(means > 0.0)
     for run in np.split(lit, np.flatnonzero(np.diff(lit) > 1) + 1):
         keep[run] = means[run].max() >= PATCH_SHARE * peak
     if keep[lit].all():

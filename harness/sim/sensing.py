@@ -118,12 +118,13 @@ def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n:
             if (finger, layout.part) not in engine:
                 continue
             point = engine[finger, layout.part][0]
-            error = contact.surface - kinematics.grasp_plane(point)
+            in_plane = kinematics.grasp_plane(point)
+            error = contact.surface - in_plane
             pose = kinematics.pad_link_poses(hand.joint_angles())[layout.matrix_index]
             local = pose[:3, :3].T @ (point - pose[:3, 3])
             u_true = float(layout.u_of(local[[0, 2]]))
             surface, normal = (a.ravel() for a in layout.surface(u_true))
-            gaps = _gaps(contact.surface, kinematics.grasp_plane(point), exact.get((finger, layout.part)))
+            gaps = _gaps(contact.surface, in_plane, exact.get((finger, layout.part)))
             samples.append(ContactSample(shape, finger, layout.part, contact.u, float(error @ contact.tangent),
                                          float(error @ contact.normal), contact.pad.force_n, u_true,
                                          float((surface - local[[0, 2]]) @ normal), contact.pad.values.copy(), *gaps))
