@@ -33,16 +33,25 @@ GRASP_SEED_STRIDE = 1000
 #: The turns (degrees, from the first grasp's orientation) an experimenter tries when presenting
 #: grasp k again, in order: the first that fits the preshape is used. A quarter turn shows the
 #: fingers two sides they have not felt (half a turn would show a symmetric object's same ones);
-#: the third grasp takes the diagonals. The presentation's own seeded jitter spreads each.
+#: the third grasp takes a diagonal, the fourth the other one, and the fifth to eighth the
+#: directions between those. The fingers close from opposite sides, so a turn t and t + 180
+#: press the same two stretches: every grasp up to the eighth faces a new direction (mod 180).
+#: The presentation's own seeded jitter spreads each.
 PRESENTATIONS: tuple[tuple[float, ...], ...] = (
     (0.0,),
     (90.0, 60.0, 120.0, 45.0, 135.0, 30.0, 150.0, 0.0),
     (45.0, 135.0, 30.0, 150.0, 60.0, 120.0, 0.0),
+    (135.0, 150.0, 120.0, 30.0, 60.0, 0.0),
+    (22.5, 157.5, 30.0, 150.0, 0.0),
+    (112.5, 67.5, 120.0, 60.0, 0.0),
+    (67.5, 112.5, 60.0, 120.0, 0.0),
+    (157.5, 22.5, 150.0, 30.0, 0.0),
 )
 
 
 def presentations(grasp: int) -> tuple[float, ...]:
-    """The turns tried for grasp ``grasp`` (later grasps repeat the pattern shifted by 180 deg)."""
+    """The turns tried for grasp ``grasp`` (after the eighth, the pattern again shifted by
+    180 deg: the same stretches, pressed by the other finger)."""
     if grasp < len(PRESENTATIONS):
         return PRESENTATIONS[grasp]
     return tuple((t + 180.0) % 360.0 for t in PRESENTATIONS[1 + (grasp - 1) % (len(PRESENTATIONS) - 1)])

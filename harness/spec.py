@@ -333,6 +333,10 @@ class MatchSpec:
     #: (``PlacementSpec.orientation_jitter_deg``), so two differ by up to 30. On the zoo at 3
     #: grasps, 30 named 59/88 (40: 57, 55: 56; independent placements 53).
     turn_tolerance_deg: float = 30.0
+    #: How many of the most probable models an episode places again by an exhaustive search in
+    #: the turn's window, where the index left them unplaced or fitting worse than unknown
+    #: (``probabilistic.search_leaders``; 0: off).
+    search_models: int = 8
     #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
     novelty_window_mm: float = 5.0
     novelty_cap: float = 16.0
@@ -352,7 +356,7 @@ class MatchSpec:
                   "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model", "filter_sigma_mm",
                   "filter_widen_max")
         _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight", "grasp_correlation",
-                      "turn_tolerance_deg")
+                      "turn_tolerance_deg", "search_models")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError.about("match.r2_min", "must be within 0..1")
         if not MIN_SPACING_MM <= self.spacing_mm <= MAX_SPACING_MM:  # finer: billions of resampled points

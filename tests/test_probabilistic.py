@@ -143,7 +143,9 @@ def test_grasp_specs_turn_the_object_a_quarter_then_the_diagonal_and_are_reprodu
     assert grasp_spec(spec, 1).placement.orientation_deg == 90.0 == grasp_spec(spec, 1).placement.orientation_deg
     assert grasp_spec(spec, 1, attempt=1).placement.orientation_deg == 60.0  # the next way, if 90 does not fit
     assert grasp_spec(spec, 2).placement.orientation_deg == 45.0
-    assert presentations(3) == tuple((t + 180.0) % 360.0 for t in presentations(1))
+    first = [presentations(k)[0] % 180.0 for k in range(8)]
+    assert len(set(first)) == 8  # each of the first eight grasps faces a new direction
+    assert presentations(8) == tuple((t + 180.0) % 360.0 for t in presentations(1))
 
 
 def test_correlated_grasps_count_less_than_independent_ones(catalogue):

@@ -13,11 +13,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import Placement, best_placements, forced_hits, placement_near, wide_hits
+from harness.recognition.likelihood import Placement, _wrap, best_placements, forced_hits, placement_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
 from harness.recognition.signature import Signature
+from harness.recognition.window_search import search, search_near
 from harness.spec import MatchSpec
 
 
@@ -31,7 +32,87 @@ def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Model
 
 def decide(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> Posterior:
     hits = _wide_hits(evidences, index, spec)
-    return fuse(turn_consistent(second_look(evidences, index, spec, hits), index, spec, hits), index.models, spec)
+    consistent = turn_consistent(second_look(evidences, index, spec, hits), index, spec, hits)
+    return fuse(search_leaders(consistent, index, spec), index.models, spec)
+
+
+def search_leaders(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
+    """The ``spec.search_models`` leading models (``_leaders``) placed again by an exhaustive
+    search (``window_search``) that does not depend on the invariant index's starts: in the
+    model's best-fitting grasp over every rotation, keeping ``HYPOTHESES`` distinct ones (a nearly
+    symmetric section fits a grasp turned by about 180 deg almost as well, and the index's best
+    there can be the wrong one of the two), and for each of those in every other grasp within
+    the turn's window, ``turn_consistent``'s placement there too when it lies in it. The set with
+    the highest total replaces the model's placements if it beats theirs (a grasp with none in
+    the window is charged ``GraspEvidence.missing``). For an episode of known turns only (as
+    ``turn_consistent``): one grasp leaves the rotation free."""
+    tolerance = np.radians(spec.turn_tolerance_deg)
+    if (len(evidences) < 2 or tolerance <= 0 or spec.search_models <= 0
+            or any(e.turn_deg is None or e.source is None for e in evidences)):
+        return evidences
+    placements = [dict(e.placements) for e in evidences]
+    changed = False
+    for name in _leaders(evidences, spec.search_models):
+        current = [e.placements.get(name) for e in evidences]
+        best_total = sum(_charge(e, p) for e, p in zip(evidences, current))
+        best = None
+        for chosen in _hypotheses(name, evidences, current, index, spec, tolerance):
+            total = sum(_charge(e, p) for e, p in zip(evidences, chosen))
+            if total > best_total + 1e-9:
+                best_total, best = total, chosen
+        if best is not None:
+            changed = True
+            for k, placed in enumerate(best):
+                if placed is None:
+                    placements[k].pop(name, None)
+                else:
+                    placements[k][name] = placed
+    return [replace(e, placements=p) for e, p in zip(evidences, placements)] if changed else evidences
+
+
+#: Distinct rotations of a model in its best grasp that ``search_leaders`` follows through.
+HYPOTHESES = 3
+
+
+def _hypotheses(name: str, evidences: list[GraspEvidence], current: list, index: ModelIndex, spec: MatchSpec,
+                tolerance: float):
+    """Per rotation hypothesis of ``name`` in its best-fitting grasp, its placement in every grasp."""
+    fits = [(p.log_likelihood - e.unknown_log_likelihood, k) for k, (e, p) in enumerate(zip(evidences, current))
+            if p is not None]
+    if not fits:
+        return
+    r = max(fits)[1]
+    reference = evidences[r]
+    for row in (current[r].row,):
+        for ref in search(*reference.source[:2], index, spec, reference.source[2], row, current[r].rotation, np.pi,
+                          keep=HYPOTHESES):
+            chosen = []
+            for k, e in enumerate(evidences):
+                if k == r:
+                    chosen.append(ref)
+                    continue
+                rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
+                options = [p for p in (search_near(*e.source[:2], index, spec, e.source[2], row, rotation, tolerance),
+                                       current[k]) if p is not None and p.row == row
+                           and abs(_wrap(p.rotation - rotation)) < tolerance]
+                chosen.append(max(options, key=lambda p: p.log_likelihood) if options else None)
+            yield chosen
+
+
+def _charge(e: GraspEvidence, placed: Placement | None) -> float:
+    return e.missing if placed is None else placed.log_likelihood
+
+
+def _leaders(evidences: list[GraspEvidence], count: int) -> list[str]:
+    """The ``count`` models with the most evidence over unknown where they fit (each grasp's
+    log-likelihood above unknown's, none where below or unplaced): the posterior itself would
+    rank last a model that a single absurd placement charged a few nats, the very model the
+    search is for."""
+    gain: dict[str, float] = {}
+    for e in evidences:
+        for name, placed in e.placements.items():
+            gain[name] = gain.get(name, 0.0) + max(placed.log_likelihood - e.unknown_log_likelihood, 0.0)
+    return sorted(gain, key=lambda n: (-gain[n], n))[:count]
 
 
 def _wide_hits(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[np.ndarray | None]:
