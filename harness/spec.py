@@ -333,10 +333,17 @@ class MatchSpec:
     #: (``PlacementSpec.orientation_jitter_deg``), so two differ by up to 30. On the zoo at 3
     #: grasps, 30 named 59/88 (40: 57, 55: 56; independent placements 53).
     turn_tolerance_deg: float = 30.0
-    #: How many of the most probable models an episode places again by an exhaustive search in
-    #: the turn's window, where the index left them unplaced or fitting worse than unknown
-    #: (``probabilistic.search_leaders``; 0: off).
+    #: How many leading models an episode of at least ``search_min_grasps`` grasps places again by
+    #: an exhaustive search in the turns' windows (``probabilistic.search_leaders``; 0: off), and
+    #: by how much (nats) the searched placements must raise a model's total to replace its own.
+    #: On the zoo's six-grasp build at 4, 5 and 6 grasps it named 63, 67 and 69 of 88 (none
+    #: wrong) against 61, 61 and 62 (1, 1 and 2 wrong); at 2 and 3 grasps it named 47 and 60
+    #: against 47 and 59 but widened the calibration gap (0.036 -> 0.058, 0.008 -> 0.043; the
+    #: check set at 3 grasps 0.022 -> 0.066, 4 of 18 named either way): few grasps leave the
+    #: search more room to fit a wrong model than a missing placement costs the right one.
     search_models: int = 8
+    search_min_grasps: int = 4
+    search_margin: float = 1.0
     #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
     novelty_window_mm: float = 5.0
     novelty_cap: float = 16.0
@@ -356,7 +363,8 @@ class MatchSpec:
                   "prob_shortlist_models", "prob_shortlist_margin_mm", "prob_placements_per_model", "filter_sigma_mm",
                   "filter_widen_max")
         _non_negative(self, "sigma_floor_mm", "spread_weight", "missing_penalty", "normal_weight", "grasp_correlation",
-                      "turn_tolerance_deg", "search_models")
+                      "turn_tolerance_deg", "search_models", "search_min_grasps",
+                      "search_margin")
         if not 0.0 <= self.r2_min <= 1.0:
             raise ConfigError.about("match.r2_min", "must be within 0..1")
         if not MIN_SPACING_MM <= self.spacing_mm <= MAX_SPACING_MM:  # finer: billions of resampled points

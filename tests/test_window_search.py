@@ -15,6 +15,8 @@ from harness.recognition.window_search import search, search_near
 from harness.spec import MatchSpec
 
 SPEC = MatchSpec()
+#: The episode's search on two grasps (by default it waits for ``search_min_grasps``).
+EARLY = dataclasses.replace(SPEC, search_min_grasps=2, search_margin=0.0)
 
 
 def _shape(kind, **params):
@@ -63,21 +65,25 @@ def test_over_the_whole_circle_a_symmetric_shape_gives_both_halves_as_hypotheses
 def test_a_leading_model_left_without_its_placement_in_one_grasp_gets_it_back():
     """Grasp 2 turned by 90 deg with the model's placement taken away (as when the index offers
     no start near it): the search places it there, turned by the 90 deg from grasp 1's, and the
-    model's fused posterior rises; with ``search_models`` = 0 nothing changes."""
+    model's fit there beats unknown; with ``search_models`` = 0, with the turns unknown, and with
+    fewer grasps than ``search_min_grasps`` or a gain under ``search_margin``, nothing changes."""
     contour = _shape("rounded-rect", w=70, h=45, r=10)
     models = {"rrect": contour, "circle": _shape("cylinder", r=30.0)}
     index = ModelIndex.build(models)
     grasps = [_grasp(contour, turn, seed, index)[3] for turn, seed in ((0.0, 1), (90.0, 2))]
     dropped = [grasps[0], dataclasses.replace(grasps[1], placements={
         n: p for n, p in grasps[1].placements.items() if n != "rrect"})]
-    searched = probabilistic.search_leaders(dropped, index, SPEC)
+    assert probabilistic.search_leaders(dropped, index, SPEC) is dropped  # two grasps: too few by default
+    searched = probabilistic.search_leaders(dropped, index, EARLY)
     placed = searched[1].placements["rrect"]
     assert abs(np.degrees(_wrap(placed.rotation - (searched[0].placements["rrect"].rotation - np.pi / 2)))) < 5.0
     assert placed.log_likelihood > searched[1].unknown_log_likelihood
-    off = dataclasses.replace(SPEC, search_models=0)
+    off = dataclasses.replace(EARLY, search_models=0)
     assert probabilistic.search_leaders(dropped, index, off) is dropped
+    demanding = dataclasses.replace(EARLY, search_margin=1e6)  # no gain is worth that much
+    assert probabilistic.search_leaders(dropped, index, demanding) is dropped
     blind = [dataclasses.replace(g, turn_deg=None) for g in dropped]
-    assert probabilistic.search_leaders(blind, index, SPEC) is blind
+    assert probabilistic.search_leaders(blind, index, EARLY) is blind
 
 
 def test_the_search_never_lowers_a_models_total_and_keeps_its_turns():
@@ -88,7 +94,7 @@ def test_the_search_never_lowers_a_models_total_and_keeps_its_turns():
     index = ModelIndex.build({"ellipse": contour, "circle": _shape("cylinder", r=25.0)})
     grasps = [_grasp(contour, turn, seed, index)[3] for turn, seed in ((0.0, 1), (90.0, 2))]
     consistent = probabilistic.turn_consistent(grasps, index, SPEC)
-    searched = probabilistic.search_leaders(consistent, index, SPEC)
+    searched = probabilistic.search_leaders(consistent, index, EARLY)
     total = lambda gs: sum(g.placements["ellipse"].log_likelihood for g in gs)  # noqa: E731
     assert total(searched) >= total(consistent) - 1e-9
     first, second = (g.placements["ellipse"].rotation for g in searched)

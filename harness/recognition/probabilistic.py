@@ -43,11 +43,11 @@ def search_leaders(evidences: list[GraspEvidence], index: ModelIndex, spec: Matc
     symmetric section fits a grasp turned by about 180 deg almost as well, and the index's best
     there can be the wrong one of the two), and for each of those in every other grasp within
     the turn's window, ``turn_consistent``'s placement there too when it lies in it. The set with
-    the highest total replaces the model's placements if it beats theirs (a grasp with none in
-    the window is charged ``GraspEvidence.missing``). For an episode of known turns only (as
-    ``turn_consistent``): one grasp leaves the rotation free."""
+    the highest total replaces the model's placements if it beats theirs by ``spec.search_margin``
+    (a grasp with none in the window is charged ``GraspEvidence.missing``). For an episode of
+    ``spec.search_min_grasps`` or more grasps, all of known turns (as ``turn_consistent``)."""
     tolerance = np.radians(spec.turn_tolerance_deg)
-    if (len(evidences) < 2 or tolerance <= 0 or spec.search_models <= 0
+    if (len(evidences) < max(2, spec.search_min_grasps) or tolerance <= 0 or spec.search_models <= 0
             or any(e.turn_deg is None or e.source is None for e in evidences)):
         return evidences
     placements = [dict(e.placements) for e in evidences]
@@ -58,8 +58,8 @@ def search_leaders(evidences: list[GraspEvidence], index: ModelIndex, spec: Matc
         best = None
         for chosen in _hypotheses(name, evidences, current, index, spec, tolerance):
             total = sum(_charge(e, p) for e, p in zip(evidences, chosen))
-            if total > best_total + 1e-9:
-                best_total, best = total, chosen
+            if total > best_total + spec.search_margin:
+                best_total, best = total - spec.search_margin, chosen
         if best is not None:
             changed = True
             for k, placed in enumerate(best):
