@@ -336,11 +336,13 @@ class MatchSpec:
     #: How many leading models an episode of at least ``search_min_grasps`` grasps places again by
     #: an exhaustive search in the turns' windows (``probabilistic.search_leaders``; 0: off), and
     #: by how much (nats) the searched placements must raise a model's total to replace its own.
-    #: On the zoo's six-grasp build at 4, 5 and 6 grasps it named 63, 67 and 69 of 88 (none
-    #: wrong) against 61, 61 and 62 (1, 1 and 2 wrong); at 2 and 3 grasps it named 47 and 60
-    #: against 47 and 59 but widened the calibration gap (0.036 -> 0.058, 0.008 -> 0.043; the
-    #: check set at 3 grasps 0.022 -> 0.066, 4 of 18 named either way): few grasps leave the
-    #: search more room to fit a wrong model than a missing placement costs the right one.
+    #: On the zoo's six-grasp build at 4, 5 and 6 grasps it named 64, 67 and 69 of 88 (1 wrong
+    #: each; calibration gap 0.005, 0.004, 0.011) against 61, 61 and 62 (1, 1 and 2 wrong; gap
+    #: 0.058, 0.032, 0.034), with 20, 19 and 19 of 22 unknowns rejected against 20 each; at 2
+    #: and 3 grasps it named 47 and 60 against 47 and 59 but widened the gap (0.036 -> 0.058,
+    #: 0.008 -> 0.043; the check set at 3 grasps 0.022 -> 0.066, 4 of 18 named either way): few
+    #: grasps leave the search more room to fit a wrong model than a missing placement costs
+    #: the right one. Without the margin (0): 63, 67 and 69 named at 4-6 grasps, none wrong.
     search_models: int = 8
     search_min_grasps: int = 4
     search_margin: float = 1.0
