@@ -82,21 +82,20 @@ def _hypotheses(name: str, evidences: list[GraspEvidence], current: list, index:
     if not fits:
         return
     r = max(fits)[1]
-    reference = evidences[r]
-    for row in (current[r].row,):
-        for ref in search(*reference.source[:2], index, spec, reference.source[2], row, current[r].rotation, np.pi,
-                          keep=HYPOTHESES):
-            chosen = []
-            for k, e in enumerate(evidences):
-                if k == r:
-                    chosen.append(ref)
-                    continue
-                rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
-                options = [p for p in (search_near(*e.source[:2], index, spec, e.source[2], row, rotation, tolerance),
-                                       current[k]) if p is not None and p.row == row
-                           and abs(_wrap(p.rotation - rotation)) < tolerance]
-                chosen.append(max(options, key=lambda p: p.log_likelihood) if options else None)
-            yield chosen
+    reference, row = evidences[r], current[r].row  # a turned object is not mirrored: one row throughout
+    for ref in search(*reference.source[:2], index, spec, reference.source[2], row, current[r].rotation, np.pi,
+                      keep=HYPOTHESES):
+        chosen = []
+        for k, e in enumerate(evidences):
+            if k == r:
+                chosen.append(ref)
+                continue
+            rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
+            options = [p for p in (search_near(*e.source[:2], index, spec, e.source[2], row, rotation, tolerance),
+                                   current[k]) if p is not None and p.row == row
+                       and abs(_wrap(p.rotation - rotation)) < tolerance]
+            chosen.append(max(options, key=lambda p: p.log_likelihood) if options else None)
+        yield chosen
 
 
 def _charge(e: GraspEvidence, placed: Placement | None) -> float:

@@ -56,9 +56,8 @@ def search(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIn
     anchor = sig.curve1[0]
     vertices = contour[::VERTEX_STRIDE]
     step = np.radians(STEP_DEG)
-    offsets = np.arange(-tolerance, tolerance - 1e-9 if tolerance >= np.pi else tolerance + 1e-9, step)
-    if tolerance <= step:
-        offsets = np.zeros(1)
+    whole = tolerance >= np.pi  # the whole circle, each rotation once: no window to keep to
+    offsets = np.zeros(1) if tolerance <= step else np.arange(-tolerance, tolerance + (-1e-9 if whole else 1e-9), step)
     starts = []
     for angle in rotation + offsets:
         turned = _apply(probe - anchor, angle, np.zeros(2))
@@ -69,10 +68,8 @@ def search(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIn
     starts.sort(key=lambda s: s[0])
     placed = []
     for _, angle, vertex in starts[:STARTS * keep]:
-        c, s = np.cos(angle), np.sin(angle)
-        translation = vertex - np.array([c * anchor[0] - s * anchor[1], s * anchor[0] + c * anchor[1]])
-        p = _placed(sig, sigma, normals, index, row, (angle, translation), spec)
-        if abs(_wrap(p.rotation - rotation)) < tolerance or tolerance >= np.pi:
+        p = _placed(sig, sigma, normals, index, row, (angle, vertex - _apply(anchor, angle, np.zeros(2))), spec)
+        if whole or abs(_wrap(p.rotation - rotation)) < tolerance:
             placed.append(p)
     placed.sort(key=lambda p: -p.log_likelihood)
     distinct: list[Placement] = []
