@@ -50,14 +50,17 @@ class SensorSpec:
     #: tip against curved shapes, so one number serves.
     stiffness_n_per_m: float = 1600.0
     frame_rate_hz: float = 30.0
+    #: Locate a contact that reaches the distal pad's rounded tip by fitting this model's
+    #: profile (``harness.pad_profile``) rather than a parabola's vertex; off: the vertex only.
+    tip_profile_fit: bool = True
     #: The along-pad calibration of the distal pads: the contact estimate's bias (mm, estimate
     #: minus the engine's contact) against its arc coordinate (mm), subtracted after the vertex
-    #: fit (``harness.tactile.contact_row``). Built with ``python -m harness.sim.sensing
+    #: fit or the tip's profile fit (``harness.tactile.along_pad_row``). Built with ``python -m harness.sim.sensing
     #: --calibrate`` on shapes that are not the ones ``harness bench --only sensing`` judges.
     distal_u_bias: tuple[tuple[float, float], ...] = (
-        (-27.0, 0.221), (-17.0, 0.051), (-15.0, 0.002), (-13.0, -0.05), (-11.0, -0.09), (-9.0, -0.046),
-        (-7.0, -0.029), (-5.0, -0.374), (-3.0, -0.222), (-1.0, -0.783), (1.0, -0.184), (3.0, -0.038), (5.0, 0.003),
-        (7.0, 0.015), (9.0, 0.03), (11.0, -0.216))
+        (-27.0, 0.172), (-17.0, 0.079), (-15.0, -0.002), (-13.0, -0.016), (-11.0, -0.129), (-9.0, -0.049),
+        (-7.0, 0.044), (-5.0, 0.006), (-3.0, 0.028), (-1.0, 0.333), (1.0, 0.102), (3.0, 0.058), (5.0, 0.028),
+        (7.0, 0.028), (9.0, 0.05), (11.0, -0.227))
 
     def corrected_u(self, part: str, u_m: float) -> float:
         """The arc coordinate (m) with the pad's calibrated along-pad bias removed."""

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harness import pad_profile
 from harness.pads import PADS, PadLayout
 from harness.spec import SensorSpec
 
@@ -94,7 +95,8 @@ def summarise_pad(layout: PadLayout, values: np.ndarray, sensor: SensorSpec,
     weights = contact_patch(layout, whole)
     patch_total = total if weights is whole else float(weights.sum())
     force = patch_total / sensor.counts_per_newton
-    rc = np.array([contact_row(layout, weights), weights.sum(axis=0) @ _ARANGE[: values.shape[1]] / patch_total])
+    rc = np.array([along_pad_row(layout, weights, patch_total, sensor),
+                   weights.sum(axis=0) @ _ARANGE[: values.shape[1]] / patch_total])
     u = float(sensor.corrected_u(layout.part, float(layout.row_u(rc[0]))))
     y = float(layout.col_y(rc[1]))
     (px, pz), (nx, nz) = (a.ravel() for a in layout.surface(u))
@@ -184,6 +186,17 @@ def contact_row(layout: PadLayout, weights: np.ndarray) -> float:
     if -a * reach ** 2 < FLAT_DROP * means.max():
         return centroid  # no peak: a flat face pressed evenly, whose centre is the centroid
     return float(vertex)
+
+
+def along_pad_row(layout: PadLayout, weights: np.ndarray, total: float, sensor: SensorSpec) -> float:
+    """The (fractional) row of the contact: the profile fit of ``pad_profile`` where the patch
+    reaches a rounded tip (and ``SensorSpec.tip_profile_fit`` is on), else ``contact_row``."""
+    means = row_means(layout, weights)
+    if not sensor.tip_profile_fit or not pad_profile.applies(layout, means):
+        return contact_row(layout, weights)
+    centroid = float(means @ np.arange(len(means)) / means.sum())
+    u = pad_profile.contact_u(layout, means, total, sensor, float(layout.row_u(centroid)))
+    return (u - layout.u0) / layout.pitch
 
 
 def summarise(values: list[np.ndarray], sensor: SensorSpec, link_poses: np.ndarray | None,
