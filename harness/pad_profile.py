@@ -38,11 +38,13 @@ from harness.spec import SensorSpec
 #: The fit is used when the patch's last lit row (its mean at least ``LIT_SHARE`` of the peak
 #: row's) lies at or beyond the last half pitch of the flat part: the profile then meets the tip.
 LIT_SHARE = 0.1
-#: Object curvatures tried (1/m): a flat face, radii from 200 mm down to a 2 mm corner (the
-#: coarse search tries every other one, the fine search the best one's neighbours).
+#: Object curvatures the coarse search tries (1/m): a flat face, radii from 200 mm down to a 2 mm
+#: corner. The fine search tries the best one, its neighbours and the points halfway to them.
 KAPPA = np.array([0.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 80.0, 100.0, 130.0, 170.0, 220.0, 300.0, 400.0, 550.0])
-#: The grid of contact coordinates (m apart), the coarse search's step and the fine search's (in
-#: grid steps), and the coarse search's reach on either side of the vertex estimate (m).
+#: The grid of contact coordinates (m apart); the coarse search's step, the fine search's step
+#: and reach (in grid steps: 0.4 mm, 0.05 mm, 0.8 mm); the coarse search's reach on either side
+#: of its centre (m). A fine reach of two coarse steps follows the valley along which a little
+#: more curvature and a contact a little further along fit alike.
 FINE_STEP_M = 2.5e-5
 COARSE_EVERY = 16
 FINE_EVERY = 2
