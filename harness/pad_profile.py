@@ -23,7 +23,11 @@ then fine; the values' scale is the pad's total, so no other parameter is fitted
 
 What the fit assumes: a convex stretch of the object presses the pad (a flat face or a corner
 gives a profile the model fits too, with ``kappa`` 0 or large); the sensor model of
-``SensorSpec``, which the simulator honours and a real pad would be calibrated to.
+``SensorSpec``, which the simulator honours and a real pad would be calibrated to. A patch of
+one lit row says nothing of where along that row the object presses: the fit leaves it at the
+row's centre, but on the pad's last row it may put it up to a pitch beyond the pad's end (the
+grid reaches that far). None of the sensing bench's 5,474 samples is such a patch; a fallback
+to the vertex for them is not built yet.
 """
 
 from __future__ import annotations

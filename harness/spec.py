@@ -58,9 +58,9 @@ class SensorSpec:
     #: fit or the tip's profile fit (``harness.tactile.along_pad_row``). Built with ``python -m harness.sim.sensing
     #: --calibrate`` on shapes that are not the ones ``harness bench --only sensing`` judges.
     distal_u_bias: tuple[tuple[float, float], ...] = (
-        (-27.0, 0.172), (-17.0, 0.079), (-15.0, -0.002), (-13.0, -0.016), (-11.0, -0.129), (-9.0, -0.049),
-        (-7.0, 0.044), (-5.0, 0.006), (-3.0, 0.028), (-1.0, 0.333), (1.0, 0.102), (3.0, 0.058), (5.0, 0.028),
-        (7.0, 0.028), (9.0, 0.05), (11.0, -0.227))
+        (-27.0, 0.172), (-17.0, 0.077), (-15.0, 0.049), (-13.0, -0.08), (-11.0, -0.119), (-9.0, -0.038),
+        (-7.0, 0.048), (-5.0, 0.163), (-3.0, 0.084), (-1.0, 0.154), (1.0, 0.101), (3.0, 0.046), (5.0, 0.015),
+        (7.0, 0.031), (9.0, 0.036), (11.0, -0.212))
 
     def corrected_u(self, part: str, u_m: float) -> float:
         """The arc coordinate (m) with the pad's calibrated along-pad bias removed."""
@@ -124,8 +124,11 @@ class SimSpec:
     #: the facets' depth (0.09 mm at 48 points on a 40 mm circle) but their normals matter: a
     #: facet turns the contact on a 12 mm fingertip by up to half its angle, which moved the
     #: engine's contact point 0.6 mm (median) from the exact contour's at 48 points and 0.15 mm
-    #: at 160 (``harness.sim.sensing``).
-    contour_points: int = 160
+    #: at 160 (``harness.sim.sensing``). On a pad's flat part the engine's contact hops from one
+    #: facet to the next (1.6 mm apart on a 40 mm circle at 160 points): the sensing bench's p95
+    #: against the engine was 0.63 mm at 160, 0.46 at 320 (the engine 0.54 and 0.34 mm p95 from
+    #: the exact contour), for a trial's physics a fifth slower (README, "Measured").
+    contour_points: int = 320
 
     def validate(self) -> None:
         _non_negative(self, "settle_substeps")

@@ -100,17 +100,20 @@ def test_pads_locate_contacts_from_the_flat_part_to_the_tip_on_shapes_they_were_
 
 def test_the_engine_contact_follows_a_large_circle_rolling_onto_the_tip():
     """Where the flat part meets the rounded tip a 40 mm circle pressed 2 mm touches the pad over
-    ~25 mm. At Bullet's own contact breaking threshold (0.02) the solver's force stayed on the flat
-    part, 1.5-2.9 mm behind where the object pressed; ``SimSpec.contact_breaking_threshold``
-    lets the manifold follow the contact."""
+    ~25 mm. At Bullet's own contact breaking threshold (0.02) and a 160-point hull the solver's
+    force stayed on the flat part, 1.5-2.9 mm behind where the object pressed;
+    ``SimSpec.contact_breaking_threshold`` lets the manifold follow the contact. (With the
+    default 320-point hull it followed at 0.02 too: a median of 0.10 mm.)"""
     from dataclasses import replace
 
     from harness.sim import sensing
     from harness.spec import TrialSpec
 
-    def junction_errors(threshold: float) -> np.ndarray:
+    def junction_errors(threshold: float, contour_points: int | None = None) -> np.ndarray:
         base = TrialSpec()
-        spec = replace(base, sim=replace(base.sim, contact_breaking_threshold=threshold)).validate()
+        sim = replace(base.sim, contact_breaking_threshold=threshold,
+                      contour_points=contour_points or base.sim.contour_points)
+        spec = replace(base, sim=sim).validate()
         samples = sensing.collect(sensing.EVALUATION_SHAPES[:1], steps=60, tip_angles_deg=(0.0, 22.5), spec=spec)
         u = np.array([s.u for s in samples])
         return np.array([s.error_m for s in samples])[(u >= 0.0) & (u < 0.003)]
@@ -118,7 +121,7 @@ def test_the_engine_contact_follows_a_large_circle_rolling_onto_the_tip():
     default = junction_errors(TrialSpec().sim.contact_breaking_threshold)
     assert len(default) > 50
     assert np.median(default) < 0.3e-3 and np.percentile(default, 95) < 0.7e-3
-    assert np.median(junction_errors(0.02)) > 1.0e-3
+    assert np.median(junction_errors(0.02, contour_points=160)) > 1.0e-3
 
 
 def test_the_exact_contact_lies_on_the_contour_where_it_presses_deepest_into_the_pad():
