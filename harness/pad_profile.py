@@ -24,10 +24,7 @@ then fine; the values' scale is the pad's total, so no other parameter is fitted
 What the fit assumes: a convex stretch of the object presses the pad (a flat face or a corner
 gives a profile the model fits too, with ``kappa`` 0 or large); the sensor model of
 ``SensorSpec``, which the simulator honours and a real pad would be calibrated to. A patch of
-one lit row says nothing of where along that row the object presses: the fit leaves it at the
-row's centre, but on the pad's last row it may put it up to a pitch beyond the pad's end (the
-grid reaches that far). None of the sensing bench's 5,474 samples is such a patch; a fallback
-to the vertex for them is not built yet.
+one lit row says nothing of where along that row the object presses, so it keeps the vertex.
 """
 
 from __future__ import annotations
@@ -42,6 +39,9 @@ from harness.spec import SensorSpec
 #: The fit is used when the patch's last lit row (its mean at least ``LIT_SHARE`` of the peak
 #: row's) lies at or beyond the last half pitch of the flat part: the profile then meets the tip.
 LIT_SHARE = 0.1
+#: The fewest rows with any value the fit takes: a patch of one row keeps the row vertex (the
+#: row's centre); fitted, one on the pad's last row went up to a pitch beyond the pad's end.
+MIN_ROWS = 2
 #: Object curvatures the coarse search tries (1/m): a flat face, radii from 200 mm down to a 2 mm
 #: corner. The fine search tries the best one, its neighbours and the points halfway to them.
 KAPPA = np.array([0.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 80.0, 100.0, 130.0, 170.0, 220.0, 300.0, 400.0, 550.0])
@@ -59,8 +59,9 @@ WINDOW_ROWS = 2
 
 
 def applies(layout: PadLayout, means: np.ndarray) -> bool:
-    """Whether the patch of row ``means`` reaches the rounded tip of a pad that has one."""
-    if layout.tip_radius <= 0.0 or not np.any(means > 0.0):
+    """Whether the patch of row ``means`` reaches the rounded tip of a pad that has one, over at
+    least ``MIN_ROWS`` rows (one lit row says nothing of where along it the object presses)."""
+    if layout.tip_radius <= 0.0 or np.count_nonzero(means > 0.0) < MIN_ROWS:
         return False
     lit = np.flatnonzero(means >= LIT_SHARE * means.max())
     return bool(layout.row_u(lit[-1]) >= -layout.pitch / 2.0)

@@ -79,3 +79,13 @@ def test_the_fit_reads_the_depth_from_the_force_so_a_wrong_stiffness_moves_it_li
     values = _pressed_circle(DISTAL, 0.0, 0.040, 0.002)
     softer = replace(SENSOR, stiffness_n_per_m=SENSOR.stiffness_n_per_m * 0.9)
     assert _fitted_u(DISTAL, values, softer) == pytest.approx(0.0, abs=0.3e-3)
+
+
+def test_a_patch_of_one_row_keeps_the_row_vertex_even_on_the_last_row():
+    """One lit row says nothing of where along it the object presses: fitted, the last row's
+    went 4.8 mm further, beyond the pad's end."""
+    for row in (9, 12):
+        values = np.zeros((DISTAL.rows, DISTAL.cols))
+        values[row, 2] = values[row, 3] = 525.0
+        assert not pad_profile.applies(DISTAL, row_means(DISTAL, values))
+        assert along_pad_row(DISTAL, values, float(values.sum()), SENSOR) == contact_row(DISTAL, values) == row
