@@ -77,7 +77,7 @@ def contact_u(layout: PadLayout, means: np.ndarray, total: float, sensor: Sensor
     depth = total / sensor.counts_per_newton / sensor.stiffness_n_per_m
     lit = np.flatnonzero(means > 0.0)
     rows = slice(max(lit[0] - WINDOW_ROWS, 0), lit[-1] + WINDOW_ROWS + 1)  # the rest predict 0 and read 0
-    fit = _Fit(means[rows], drop, along2, rows, layout.live_mask.sum(axis=1)[rows].astype(float), total, depth, sensor)
+    fit = _Fit(means[rows], drop, along2, rows, layout.live_per_row[rows], total, depth, sensor)
     last = len(u_grid) - 1
     centre = int(np.clip(np.searchsorted(u_grid, guess_u), 0, last))
     reach = int(round(REACH_M / FINE_STEP_M))

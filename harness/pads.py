@@ -51,6 +51,11 @@ class PadLayout:
     def live_mask(self) -> np.ndarray:
         return np.array(self.live, dtype=bool)
 
+    @cached_property
+    def live_per_row(self) -> np.ndarray:
+        """Live cells in each row (the tip rows have four, the flat rows six), as floats."""
+        return self.live_mask.sum(axis=1).astype(float)
+
     @property
     def live_cells(self) -> int:
         return int(self.live_mask.sum())

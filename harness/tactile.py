@@ -154,7 +154,7 @@ FLAT_DROP = 0.2
 
 def row_means(layout: PadLayout, weights: np.ndarray) -> np.ndarray:
     """Each row's mean value over its live cells (the tip rows have four, the flat rows six)."""
-    live = layout.live_mask.sum(axis=1)
+    live = layout.live_per_row
     return np.divide(weights.sum(axis=1), live, out=np.zeros(len(live)), where=live > 0)
 
 

@@ -181,23 +181,18 @@ def test_delta_alpha_adapts_to_the_object_size_within_its_bounds():
 
 
 def _uneven_contacts(q_deg, force_n, rows):
-    """A ContactPair with finger 0's contact at ``rows[0]`` and finger 2's at ``rows[1]``: one lit
-    row each, read by the row vertex (the tip's profile fit cannot place a patch of one row, and
-    puts one on the last row up to a pitch beyond the pad's end)."""
-    from dataclasses import replace
-
+    """A ContactPair with finger 0's contact at ``rows[0]`` and finger 2's at ``rows[1]``."""
     from harness import kinematics
     from harness.hand import ContactPair, _finger_contact
     from harness.pads import PADS
     from harness.spec import SensorSpec
     from harness.tactile import summarise
 
-    sensor = replace(SensorSpec(), tip_profile_fit=False)
     values = [np.zeros((p.rows, p.cols), np.uint16) for p in PADS]
-    counts = int(round(force_n * sensor.counts_per_newton))
+    counts = int(round(force_n * SensorSpec().counts_per_newton))
     for index, row in zip((1, 5), rows):
         values[index][row, 2] = values[index][row, 3] = counts // 2
-    frame = summarise(values, sensor, kinematics.pad_link_poses(q_deg), 0.0)
+    frame = summarise(values, SensorSpec(), kinematics.pad_link_poses(q_deg), 0.0)
     return ContactPair(_finger_contact(frame, 0), _finger_contact(frame, 2))
 
 
