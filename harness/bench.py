@@ -200,10 +200,13 @@ def bench_sensing() -> dict[str, float]:
     """Contact localisation: the pads' object-surface contact against the engine's, over grasps
     from five preshapes and 120 manipulation steps each, on shapes the calibration never saw; and
     both against the exact contour's deepest point into the pad (contact_error_exact_*: the
-    estimate's, engine_error_exact_*: the engine's own, from its collision hull's facets)."""
-    from harness.sim.sensing import collect, figures
+    estimate's, engine_error_exact_*: the engine's own, from its collision hull's facets;
+    contact_off_contour_*: the estimate's distance from the exact contour anywhere along it).
+    The same apart on shapes with flats and 2-3 mm corners (``corners_*``), which the figures on
+    smooth shapes alone would hide."""
+    from harness.sim.sensing import CORNER_SHAPES, collect, corner_figures, figures
 
-    return figures(collect())
+    return {**figures(collect()), **corner_figures(collect(CORNER_SHAPES))}
 
 
 def bench_methods() -> dict:

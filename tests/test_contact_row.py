@@ -98,6 +98,23 @@ def test_pads_locate_contacts_from_the_flat_part_to_the_tip_on_shapes_they_were_
     assert np.median(np.abs([s.u - s.u_true for s in samples])) < np.median(centroid_error)
 
 
+def test_on_flats_and_corners_the_bench_measures_how_far_off_the_contour_the_estimate_lies():
+    """On a flat the contact's place along it is not defined, so the bench also measures the
+    estimate's distance from the exact contour anywhere along it: never more than from the
+    contour's deepest point, and reported apart for the shapes with corners."""
+    from harness.sim import sensing
+
+    samples = sensing.collect(sensing.CORNER_SHAPES[:1], steps=20, tip_angles_deg=(22.5,))
+    paired = [s for s in samples if np.isfinite(s.exact_error_m)]
+    assert len(paired) > 20
+    off = np.array([s.off_contour_m for s in paired])
+    assert np.all(off <= np.array([s.exact_error_m for s in paired]) + 1e-12)
+    assert np.median(off) < 0.5e-3
+    figures = sensing.corner_figures(samples)
+    assert figures["corners_contact_off_contour_median_mm"] == round(float(np.median(off)) * 1000.0, 3)
+    assert figures["corners_contact_samples"] == len(samples)
+
+
 def test_the_engine_contact_follows_a_large_circle_rolling_onto_the_tip():
     """Where the flat part meets the rounded tip a 40 mm circle pressed 2 mm touches the pad over
     ~25 mm. At Bullet's own contact breaking threshold (0.02) and a 160-point hull the solver's

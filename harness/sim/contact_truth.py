@@ -13,6 +13,8 @@ the pads' error on the flat part is the solver manifold's memory of where the co
 the collision hull of ``SimSpec.contour_points``) that presses deepest into each pad's surface,
 at the object's pose. Against it the engine's own contact shows the hull's facets, and the
 pads' estimate shows what is left of its error without them (``harness.sim.sensing``).
+``exact_contour_in_plane`` is that contour in the grasp plane, to measure how far off the
+object's surface an estimate lies wherever along it it is.
 """
 
 from __future__ import annotations
@@ -53,9 +55,7 @@ def exact_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
     into."""
     if hand.object is None:
         return {}
-    position, rotation = hand.object.world_pose()
-    contour = hand.object.geometry.contour_m
-    points = np.c_[contour, np.zeros(len(contour))] @ rotation.T + position
+    points = _exact_contour_palm(hand)
     poses = kinematics.pad_link_poses(hand.joint_angles())
     out = {}
     for layout in PADS:
@@ -71,6 +71,19 @@ def exact_contacts(hand) -> dict[tuple[int, str], tuple[np.ndarray, float]]:
         if depth[deepest] > 0.0:
             out[layout.finger, layout.part] = (pose[:3, :3] @ local[deepest] + pose[:3, 3], float(depth[deepest]))
     return out
+
+
+def exact_contour_in_plane(hand) -> np.ndarray | None:
+    """The exact contour at the object's pose, as grasp-plane (x, z) points (m); None without an
+    object. On a flat the contact's place along it is not defined (the flat presses evenly), so
+    a reconstruction needs the estimate on the contour, not at one point of it."""
+    return None if hand.object is None else kinematics.grasp_plane(_exact_contour_palm(hand))
+
+
+def _exact_contour_palm(hand) -> np.ndarray:
+    position, rotation = hand.object.world_pose()
+    contour = hand.object.geometry.contour_m
+    return np.c_[contour, np.zeros(len(contour))] @ rotation.T + position
 
 
 def _weighted_per_pad(world, points_of) -> dict[tuple[int, str], tuple[np.ndarray, float]]:

@@ -9,7 +9,11 @@ pad. Two uses, on disjoint shape sets:
 * calibration (``CALIBRATION_SHAPES``): the along-pad bias per arc coordinate, which becomes
   ``SensorSpec.distal_u_bias``, and the pad's stiffness along it, which showed that one number
   (``SensorSpec.stiffness_n_per_m``) serves (``python -m harness.sim.sensing --calibrate``);
-* evaluation (``EVALUATION_SHAPES``, ``harness bench --only sensing``): the error figures.
+* evaluation (``EVALUATION_SHAPES``, ``harness bench --only sensing``): the error figures;
+  and apart on ``CORNER_SHAPES`` (flats and 2-3 mm corners, as users' objects have): there a
+  flat presses the pad evenly, so where along it the contact lies is not defined, and the
+  figure that counts for a reconstruction is how far off the object's surface the estimate
+  lies (``off_contour_m``).
 """
 
 from __future__ import annotations
@@ -23,8 +27,9 @@ from harness import kinematics
 from harness.errors import HarnessError
 from harness.grasp import run_grasp
 from harness.recognition.models import ObjectModel
+from harness.recognition.reconstruct import distance_to_polygon
 from harness.recognition.shapes import build_shape
-from harness.sim.contact_truth import exact_contacts, fresh_contacts, true_contacts
+from harness.sim.contact_truth import exact_contacts, exact_contour_in_plane, fresh_contacts, true_contacts
 from harness.sim.hand import SimHand
 from harness.spec import TrialSpec
 from harness.trial import Controller, Stop, TrialRecord
@@ -36,6 +41,9 @@ CALIBRATION_SHAPES = (("cylinder", {"r": 18.0}), ("cylinder", {"r": 30.0}), ("cy
 EVALUATION_SHAPES = (("cylinder", {"r": 40.0}), ("ellipse", {"a": 37.0, "b": 20.0}),
                      ("object-1", {}), ("superellipse", {"a": 34.0, "b": 28.0, "n": 3.0}),
                      ("cylinder", {"r": 24.0}))
+#: Shapes with flats and sharp corners, judged apart (the calibration saw none of them; the
+#: rounded rectangle's corners are the zoo's sharpest, 2 mm).
+CORNER_SHAPES = (("rounded-rect", {"w": 55.0, "h": 35.0, "r": 2.0}), ("polygon", {"n": 5.0, "r": 24.0, "fillet": 3.0}))
 
 
 @dataclass(frozen=True)
@@ -57,6 +65,9 @@ class ContactSample:
     #: reference was asked for, or the exact contour does not reach the pad.
     exact_error_m: float = float("nan")
     engine_exact_m: float = float("nan")
+    #: The estimate's distance (m, grasp plane) from the exact contour, anywhere along it: NaN
+    #: where no reference was asked for.
+    off_contour_m: float = float("nan")
 
     @property
     def error_m(self) -> float:
@@ -110,6 +121,7 @@ def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n:
         frame = read()
         engine = truth(hand)
         exact = reference(hand) if reference is not None else {}
+        outline = exact_contour_in_plane(hand) if reference is not None else None
         pair = hand.contact_points(frame)
         for finger, contact in ((0, pair.p1), (2, pair.p2)):
             if contact is None or contact.pad.force_n < min_force_n:
@@ -125,9 +137,11 @@ def _watch(hand: SimHand, shape: str, samples: list[ContactSample], min_force_n:
             u_true = float(layout.u_of(local[[0, 2]]))
             surface, normal = (a.ravel() for a in layout.surface(u_true))
             gaps = _gaps(contact.surface, in_plane, exact.get((finger, layout.part)))
+            off = float("nan") if outline is None else float(distance_to_polygon(contact.surface[None], outline)[0])
             samples.append(ContactSample(shape, finger, layout.part, contact.u, float(error @ contact.tangent),
                                          float(error @ contact.normal), contact.pad.force_n, u_true,
-                                         float((surface - local[[0, 2]]) @ normal), contact.pad.values.copy(), *gaps))
+                                         float((surface - local[[0, 2]]) @ normal), contact.pad.values.copy(), *gaps,
+                                         off))
         return frame
 
     hand.read_tactile = read_and_compare
@@ -159,6 +173,11 @@ def figures(samples: list[ContactSample]) -> dict[str, float]:
     }
 
 
+def corner_figures(samples: list[ContactSample]) -> dict[str, float]:
+    """``figures`` of samples on ``CORNER_SHAPES``, their names prefixed ``corners_``."""
+    return {f"corners_{key}": value for key, value in figures(samples).items()}
+
+
 def _exact_figures(samples: list[ContactSample]) -> dict[str, float]:
     """Against the exact contour's contact: the estimate's error, and the engine's own (its hull's
     facets), over the samples that have one."""
@@ -167,7 +186,8 @@ def _exact_figures(samples: list[ContactSample]) -> dict[str, float]:
         return {}
     out: dict[str, float] = {"contact_exact_samples": len(paired)}
     for name, values in (("contact_error_exact", [s.exact_error_m for s in paired]),
-                         ("engine_error_exact", [s.engine_exact_m for s in paired])):
+                         ("engine_error_exact", [s.engine_exact_m for s in paired]),
+                         ("contact_off_contour", [s.off_contour_m for s in paired])):
         mm = np.array(values) * 1000.0
         out[f"{name}_median_mm"] = round(float(np.median(mm)), 3)
         out[f"{name}_p95_mm"] = round(float(np.percentile(mm, 95)), 3)
@@ -220,8 +240,9 @@ def main(argv: list[str] | None = None) -> None:
         for key, knots in calibrate().items():
             print(f"{key} = {knots}")
         return
-    for key, value in figures(collect(truth=fresh_contacts if args.fresh_truth else true_contacts)).items():
-        print(f"{key:34s} {value}")
+    truth = fresh_contacts if args.fresh_truth else true_contacts
+    for key, value in {**figures(collect(truth=truth)), **corner_figures(collect(CORNER_SHAPES, truth=truth))}.items():
+        print(f"{key:42s} {value}")
 
 
 if __name__ == "__main__":
