@@ -170,7 +170,11 @@ def contact_row(layout: PadLayout, weights: np.ndarray) -> float:
     rows, no clear fall from the middle as under a flat face, or a vertex outside the lit rows),
     the centroid of the row means is used.
     """
-    means = row_means(layout, weights)
+    return _peak_row(row_means(layout, weights))
+
+
+def _peak_row(means: np.ndarray) -> float:
+    """``contact_row`` from the row means."""
     rows = np.arange(len(means), dtype=float)
     centroid = float(means @ rows / means.sum())
     lit = np.flatnonzero(means >= FIT_SHARE * means.max())
@@ -193,7 +197,7 @@ def along_pad_row(layout: PadLayout, weights: np.ndarray, total: float, sensor: 
     reaches a rounded tip (and ``SensorSpec.tip_profile_fit`` is on), else ``contact_row``."""
     means = row_means(layout, weights)
     if not sensor.tip_profile_fit or not pad_profile.applies(layout, means):
-        return contact_row(layout, weights)
+        return _peak_row(means)
     centroid = float(means @ np.arange(len(means)) / means.sum())
     u = pad_profile.contact_u(layout, means, total, sensor, float(layout.row_u(centroid)))
     return (u - layout.u0) / layout.pitch
