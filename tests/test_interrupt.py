@@ -51,3 +51,24 @@ def test_an_error_after_a_swallowed_ctrl_c_is_still_an_interruption(monkeypatch)
     monkeypatch.setattr(interrupt, "_pressed", False)
     with pytest.raises(TypeError):
         cli.main(["trials"])
+
+
+def test_a_ctrl_c_that_could_not_be_raised_is_not_reported_but_other_errors_are(monkeypatch, capsys):
+    """A press landing in a weakref callback of the import system is printed by Python as
+    "Exception ignored" with a traceback; it is remembered, so its report is left out."""
+    from types import SimpleNamespace
+
+    from harness import interrupt
+
+    seen = []
+    monkeypatch.setattr(sys, "__unraisablehook__", seen.append)
+    monkeypatch.setattr(interrupt, "_pressed", True)
+    interrupt._unraisable(SimpleNamespace(exc_value=KeyboardInterrupt()))
+    assert seen == []
+    other = SimpleNamespace(exc_value=ValueError("boom"))
+    interrupt._unraisable(other)
+    assert seen == [other]
+    monkeypatch.setattr(interrupt, "_pressed", False)
+    unremembered = SimpleNamespace(exc_value=KeyboardInterrupt())
+    interrupt._unraisable(unremembered)
+    assert seen == [other, unremembered]
