@@ -16,7 +16,9 @@ the first grasp, and prints the table the issue asks for as JSON: top-1 on ok tr
 shapes, unknowns rejected, knowns wrongly unknown, the calibration gap, ECE and the reliability
 bins, over all episodes and apart for the mesh sections and the rest (``..._by_source``).
 ``--enrolled table2`` scores against the Table II models only, ``--models zoo.sqlite`` against
-another database's catalogue. After a physics change, rebuild and evaluate again.
+another database's catalogue. ``--oracle`` scores the same grasps on perfect points (each moved
+onto the true contour, ``on_true_contour``): a diagnostic of whether sensing or coverage limits
+recognition, never an estimate. After a physics change, rebuild and evaluate again.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from harness.recognition import probabilistic
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.recognition.match import ModelIndex, match
 from harness.recognition.posterior import UNKNOWN
+from harness.recognition.reconstruct import Reconstruction, TrialSteps, nearest_on_polygon, true_contour_in_start_frame
 from harness.recognition.signature import signature
 from harness.recognition.zoo import check_models, load_zoo, mesh_names
 from harness.recognize import MIN_STEPS
@@ -103,8 +106,9 @@ def _named(shapes: list[tuple], only: list[str] | None) -> list[tuple]:
     return [(m, e) for m, e in shapes if not only or m.name in only]
 
 
-def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
-    """Per episode, the ok grasps in grasp order: (grasp, GraspEvidence, paper MatchResult)."""
+def trial_evidence(db, spec: MatchSpec, index: ModelIndex, oracle: bool = False) -> dict[int, list]:
+    """Per episode, the ok grasps in grasp order: (grasp, GraspEvidence, paper MatchResult).
+    ``oracle``: each grasp's points moved onto the true contour first (``on_true_contour``)."""
     from harness.recognize import _reconstruction, _sensor, grasp_evidence, presented_turn_deg
 
     out: dict[int, list] = {}
@@ -112,10 +116,25 @@ def trial_evidence(db, spec: MatchSpec, index: ModelIndex) -> dict[int, list]:
                         "and steps >= ? order by episode, grasp", [MIN_STEPS]):
         trial = load_trial(db, row["id"])
         recon, trial_steps = _reconstruction(trial["steps"], spec.method)
+        if oracle:
+            recon = on_true_contour(recon, trial_steps, trial["object_contour"])
         sig = signature(recon)
         grasp = grasp_evidence(recon, trial_steps, sig, index, spec, _sensor(trial), presented_turn_deg(trial))
         out.setdefault(row["episode"], []).append((row["grasp"], grasp, match(sig, index, spec)))
     return out
+
+
+def on_true_contour(recon: Reconstruction, steps: TrialSteps, contour_mm) -> Reconstruction:
+    """An oracle for the bench, never an estimate: each reconstructed point moved to the nearest
+    point of the object's true contour, placed by the simulator's true pose at step 0 (as
+    ``reconstruction_rms`` scores it). The points keep their arc coordinates, so the grasp shows
+    the same stretch of boundary, but without the sensing's and the reconstruction's error:
+    what the matcher could do with perfect points at the coverage the grasps had."""
+    if steps.truth is None or contour_mm is None:
+        raise HarnessError("the oracle needs the simulator's true pose and the object's contour; "
+                           "this database holds a trial without them")
+    truth = true_contour_in_start_frame(np.asarray(contour_mm, dtype=float), steps)
+    return replace(recon, f1=nearest_on_polygon(recon.f1, truth), f2=nearest_on_polygon(recon.f2, truth))
 
 
 def episode_answer(grasps: list, max_grasps: int, index: ModelIndex, spec: MatchSpec, matcher: str):
@@ -136,17 +155,19 @@ def episode_answer(grasps: list, max_grasps: int, index: ModelIndex, spec: Match
 
 
 def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1, 3),
-                enrolled: tuple[str, ...] | None = None, models_db: str | None = None) -> dict:
+                enrolled: tuple[str, ...] | None = None, models_db: str | None = None, oracle: bool = False) -> dict:
     """The issue's table for every stored episode, by both matchers, for each number of grasps in
     ``max_grasps`` (the paper's matcher: one grasp), against the database's models (or those of
-    ``models_db``, or only ``enrolled``). Evidence is computed once per trial."""
+    ``models_db``, or only ``enrolled``). Evidence is computed once per trial. ``oracle``: on
+    perfect points (``on_true_contour``), to tell what sensing costs from what coverage does."""
     db = open_db(db_path)
     catalogue = all_contours(open_db(models_db) if models_db else db)
     contours = {n: c for n, c in catalogue.items() if enrolled is None or n in enrolled}
     index = ModelIndex.build(contours, spec.spacing_mm)
-    evidence = trial_evidence(db, spec, index)
+    evidence = trial_evidence(db, spec, index, oracle)
     objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
-    out = {"models": len(contours), "episodes": len(objects), "episodes_with_an_ok_grasp": len(evidence)}
+    out = {"models": len(contours), "episodes": len(objects), "episodes_with_an_ok_grasp": len(evidence),
+           "points": "true contour (oracle)" if oracle else "reconstructed"}
     meshes = mesh_names()
     for matcher, counts in (("probabilistic", max_grasps), ("paper", (1,))):
         for n in counts:
@@ -221,6 +242,9 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--models", default=None, help="take the enrolled models from this database")
     e.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="a match spec value, e.g. confidence=0.9")
+    e.add_argument("--oracle", action="store_true",
+                   help="a diagnostic: score each grasp's points moved onto the object's true contour (the "
+                        "simulator's truth), what perfect sensing would give at the same coverage")
     args = parser.parse_args(argv)
     try:
         if args.command == "build":
@@ -257,7 +281,7 @@ def _evaluate(args, parser: argparse.ArgumentParser) -> dict:
         parser.error(f"--grasps {args.grasps}: comma-separated whole numbers, e.g. 1,3")
     spec = replace(spec, **overrides)
     spec.validate()
-    return evaluate_db(args.db, spec, grasps, TABLE_II if args.enrolled == "table2" else None, args.models)
+    return evaluate_db(args.db, spec, grasps, TABLE_II if args.enrolled == "table2" else None, args.models, args.oracle)
 
 
 if __name__ == "__main__":

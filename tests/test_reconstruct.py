@@ -6,7 +6,7 @@ import pytest
 from scipy.optimize import fsolve
 
 from harness.recognition.paper import paper_step
-from harness.recognition.reconstruct import TrialSteps, reconstruct, distance_to_polygon
+from harness.recognition.reconstruct import TrialSteps, distance_to_polygon, nearest_on_polygon, reconstruct
 
 
 def _system(unknowns, c1, c2, l1, l2, d, slope):
@@ -144,3 +144,11 @@ def test_only_the_eqs_9_to_16_methods_report_a_fallback_fraction():
         assert reconstruct(steps, method).fallback_fraction is not None
     for method in ("pose", "smooth"):
         assert reconstruct(steps, method).fallback_fraction is None
+
+
+def test_the_nearest_point_of_a_polygon_lies_on_the_nearest_side_or_corner():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    points = np.array([[2.0, 0.5], [-1.0, -1.0], [0.5, 0.6], [0.5, -0.2]])
+    feet = nearest_on_polygon(points, square)
+    assert np.allclose(feet, [[1.0, 0.5], [0.0, 0.0], [0.5, 1.0], [0.5, 0.0]])
+    assert np.allclose(distance_to_polygon(points, square), [1.0, np.sqrt(2.0), 0.4, 0.2])

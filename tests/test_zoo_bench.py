@@ -1,8 +1,12 @@
-"""``harness.zoo_bench``: the check set's build, scores by source, and bad arguments refused in one line."""
+"""``harness.zoo_bench``: the check set's build, scores by source, the perfect-points oracle, and
+bad arguments refused in one line."""
 
+import numpy as np
 import pytest
 
 from harness import zoo_bench
+from harness.errors import HarnessError
+from harness.recognition.reconstruct import Reconstruction, TrialSteps, distance_to_polygon, true_contour_in_start_frame
 from harness.recognition import zoo
 from harness.storage.catalog import model_names
 from harness.storage.db import open_db
@@ -50,3 +54,36 @@ def test_evaluate_refuses_a_database_that_is_not_there_and_does_not_create_it(tm
     with pytest.raises(SystemExit) as stop:
         zoo_bench.main(["evaluate", "--db", str(path)])
     assert stop.value.code == 2 and "no database at" in capsys.readouterr().err and not path.exists()
+
+
+def _steps_with_truth(n: int, truth) -> TrialSteps:
+    zeros, flat = np.zeros((n, 2)), np.zeros(n)
+    s1 = np.tile([0.004, 0.118], (n, 1))
+    return TrialSteps(s1, zeros, zeros, zeros, flat, flat, flat, s1, flat, flat, truth)
+
+
+def test_the_oracle_puts_every_point_on_the_true_contour_where_it_was_nearest_and_keeps_the_arcs():
+    contour = np.array([[-20.0, -10.0], [20.0, -10.0], [20.0, 10.0], [-20.0, 10.0]])  # mm, a 40 x 20 box
+    n = 40
+    steps = _steps_with_truth(n, np.tile([0.002, 0.12, 0.3], (n, 1)))
+    placed = true_contour_in_start_frame(contour, steps)
+    rng = np.random.default_rng(3)
+    f1 = placed[rng.integers(0, 4, n)] + rng.normal(0.0, 5e-4, (n, 2))  # half a millimetre off
+    f2 = placed[rng.integers(0, 4, n)] + rng.normal(0.0, 5e-4, (n, 2))
+    arc = np.linspace(0.0, 0.01, n)
+    recon = Reconstruction("pose", f1, f2, arc, -arc)
+    moved = zoo_bench.on_true_contour(recon, steps, contour.tolist())
+    for before, after in ((f1, moved.f1), (f2, moved.f2)):
+        assert distance_to_polygon(before, placed).min() > 1e-6  # they were off it
+        assert distance_to_polygon(after, placed).max() < 1e-12
+        assert np.allclose(np.linalg.norm(after - before, axis=1), distance_to_polygon(before, placed))
+    assert moved.arc1 is arc and np.array_equal(moved.arc2, -arc) and moved.method == "pose"
+
+
+def test_the_oracle_refuses_a_trial_without_the_simulators_truth():
+    recon = Reconstruction("pose", np.zeros((3, 2)), np.zeros((3, 2)), np.zeros(3), np.zeros(3))
+    with pytest.raises(HarnessError, match="true pose"):
+        zoo_bench.on_true_contour(recon, _steps_with_truth(3, None), [[0, 0], [1, 0], [0, 1]])
+    steps = _steps_with_truth(3, np.zeros((3, 3)))
+    with pytest.raises(HarnessError, match="contour"):
+        zoo_bench.on_true_contour(recon, steps, None)

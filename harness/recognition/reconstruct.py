@@ -146,15 +146,20 @@ def place_contour(contour_mm: np.ndarray, pose, origin) -> np.ndarray:
     return grasp - np.asarray(origin)
 
 
-def distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Distance of each point to the closed polygon (both (., 2))."""
+def nearest_on_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """The point of the closed polygon nearest to each point (both (., 2))."""
     a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    ab = b - a
+    ab = np.roll(polygon, -1, axis=0) - a
     ap = points[:, None, :] - a[None, :, :]
     t = np.clip((ap * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-30), 0.0, 1.0)
-    nearest = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((points[:, None, :] - nearest) ** 2).sum(-1)).min(axis=1)
+    feet = a[None] + t[..., None] * ab[None]  # (points, segments, 2)
+    nearest = ((points[:, None, :] - feet) ** 2).sum(-1).argmin(axis=1)
+    return feet[np.arange(len(points)), nearest]
+
+
+def distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance of each point to the closed polygon (both (., 2))."""
+    return np.sqrt(((points - nearest_on_polygon(points, polygon)) ** 2).sum(-1))
 
 
 def reconstruction_rms(recon: Reconstruction, steps: TrialSteps, contour_mm: np.ndarray) -> float:
