@@ -328,7 +328,11 @@ class MatchSpec:
     points_per_dof: float = 15.0
     #: The unknown hypothesis: every point this many scales off.
     unknown_z: float = 2.5
-    prior_unknown: float = 0.2
+    #: The unknown hypothesis' prior. 0.25, fitted on the zoo's stored trials so that the
+    #: confidence means what it says at one grasp too (the default trial): the calibration gap at
+    #: 1, 2 and 3 grasps 0.027, 0.009 and 0.042, against 0.057, 0.029 and 0.022 at 0.2; the check
+    #: set's at 1 grasp 0.013 (0.057). It costs two of 88 named at 3 grasps (59, 61 at 0.2).
+    prior_unknown: float = 0.25
     #: Correlation of the evidence of two grasps of one object (``posterior.grasp_weight``).
     grasp_correlation: float = 0.0
     #: Log-likelihood below unknown's for a model the invariant index did not place in a grasp.

@@ -319,6 +319,7 @@ def test_a_grasp_that_tells_nothing_leaves_unknown_at_its_prior():
     grasp = grasp_evidence({"a": _placement("a", u + 0.1), "b": _placement("b", u - 0.1)}, 4, SPEC)
     posterior = fuse([grasp], 40, SPEC)
     assert posterior.recognized is None
-    assert SPEC.prior_unknown <= posterior.probabilities[UNKNOWN] < 0.35
+    odds = lambda p: p / (1.0 - p)  # noqa: E731
+    assert 1.0 <= odds(posterior.probabilities[UNKNOWN]) / odds(SPEC.prior_unknown) < 2.0  # 0.83 was x 20 at 0.2
     assert posterior.unplaced > 0.5
     assert sum(posterior.probabilities.values()) + posterior.unplaced == pytest.approx(1.0)
