@@ -204,10 +204,12 @@ def _wide(spec: MatchSpec) -> MatchSpec:
                    placements_per_model=spec.prob_placements_per_model)
 
 
-def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree, tangent: bool = True
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Distance of each point to the closed polyline ``contour``, the foot of it there and the
-    unit direction of the segment it lands on, looking at the two segments beside the nearest
-    vertex (both at once: this runs in every ICP iteration of every placement)."""
+    unit direction of the segment it lands on (None unless ``tangent``: the ICP iterations need
+    only the feet), looking at the two segments beside the nearest vertex (both at once: this
+    runs in every ICP iteration of every placement)."""
     n = len(contour)
     nearest = tree.query(points)[1]
     a = contour[nearest]
@@ -219,6 +221,8 @@ def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree) -> tuple[
     d = np.sqrt(np.einsum("skd,skd->sk", gap, gap))
     after = (d[1] < d[0]).astype(int)  # a tie goes to the segment before the vertex
     k = np.arange(len(points))
+    if not tangent:
+        return d[after, k], foot[after, k], None
     along = ab[after, k] / np.sqrt(length2[after, k])[:, None] * np.where(after == 1, 1.0, -1.0)[:, None]
     return d[after, k], foot[after, k], along  # ``along``: the way the contour runs
 
@@ -228,7 +232,7 @@ def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: Match
     nu = spec.t_dof
     for _ in range(iterations):
         placed = _apply(points, rotation, translation)
-        dist, feet, _ = distance_to_contour(placed, contour, tree)
+        dist, feet, _ = distance_to_contour(placed, contour, tree, tangent=False)
         z = dist / sigma
         w = (nu + 1) / (nu + z * z) / sigma ** 2
         w = w / w.sum()
