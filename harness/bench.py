@@ -225,11 +225,45 @@ def what_it_times(name: str) -> str:
     return " ".join((BENCHES[name].__doc__ or "").replace("``", "").split())
 
 
-def run(only: tuple[str, ...] = ()) -> dict[str, float]:
-    names = only or tuple(BENCHES)
-    results: dict[str, float] = {}
-    for name in names:
-        results.update(BENCHES[name]())
+def reference_workload(rounds: int = 300) -> None:
+    """A fixed piece of work none of the harness's code is in: small NumPy operations in a
+    Python loop (a nearest-neighbour query, a few reductions), the kind the matcher and the trial's
+    Python are made of. Its time says how fast the machine is this hour."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(0)
+    tree = cKDTree(rng.normal(size=(400, 2)))
+    points = rng.normal(size=(150, 2))
+    for k in range(rounds):
+        c, s = np.cos(k * 1e-3), np.sin(k * 1e-3)
+        turned = points @ np.array([[c, -s], [s, c]])
+        dist, nearest = tree.query(turned)
+        weights = 1.0 / (1.0 + dist * dist)
+        _ = (weights / weights.sum()) @ turned, np.clip(dist, 0.0, 1.0).mean(), nearest.max()
+
+
+def machine_reference_ms(repeats: int = 5) -> float:
+    """Best-of-``repeats`` milliseconds of ``reference_workload``. The VM's speed drifts by a
+    factor of three or more between hours (the same physics step 200 us one hour, 520 another):
+    a figure read beside this one can be compared across hours and sessions, a figure alone
+    cannot."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        reference_workload()
+        best = min(best, time.perf_counter() - start)
+    return round(1000 * best, 2)
+
+
+def run(only: tuple[str, ...] = (), benches: dict[str, Callable[[], dict]] | None = None) -> dict[str, float]:
+    """The benchmarks ``only`` (all when empty), with the machine's reference timed before
+    (``machine_reference_ms``) and after them (``machine_reference_end_ms``): a bench that took
+    minutes may have run in a faster or slower stretch than it began in."""
+    benches = BENCHES if benches is None else benches
+    results: dict[str, float] = {"machine_reference_ms": machine_reference_ms()}
+    for name in only or tuple(benches):
+        results.update(benches[name]())
+    results["machine_reference_end_ms"] = machine_reference_ms()
     return results
 
 

@@ -14,7 +14,8 @@ matching of every stored episode (no physics): the probabilistic matcher fusing 
 among the first N (stopping once confident, as ``harness trial --grasps N``) and the paper's on
 the first grasp, and prints the table the issue asks for as JSON: top-1 on ok trials of enrolled
 shapes, unknowns rejected, knowns wrongly unknown, the calibration gap, ECE and the reliability
-bins, over all episodes and apart for the mesh sections and the rest (``..._by_source``).
+bins, over all episodes and apart for the mesh sections and the rest (``..._by_source``), and
+how much each grasp of the enrolled shapes gave to go on (``coverage_by_grasp``).
 ``--enrolled table2`` scores against the Table II models only, ``--models zoo.sqlite`` against
 another database's catalogue. ``--oracle`` scores the same grasps on perfect points (each moved
 onto the true contour, ``on_true_contour``): a diagnostic of whether sensing or coverage limits
@@ -39,7 +40,7 @@ from harness.nightly.jobs import TrialJob
 from harness.recognition import probabilistic
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.recognition.match import ModelIndex, match
-from harness.recognition.posterior import UNKNOWN
+from harness.recognition.posterior import UNKNOWN, best_margin
 from harness.recognition.reconstruct import Reconstruction, TrialSteps, nearest_on_polygon, true_contour_in_start_frame
 from harness.recognition.signature import signature
 from harness.recognition.zoo import check_models, load_zoo, mesh_names
@@ -169,6 +170,7 @@ def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1,
     out = {"models": len(contours), "episodes": len(objects), "episodes_with_an_ok_grasp": len(evidence),
            "points": "true contour (oracle)" if oracle else "reconstructed"}
     meshes = mesh_names()
+    out["coverage_by_grasp"] = coverage_by_grasp(evidence, objects, contours, meshes, spec)
     for matcher, counts in (("probabilistic", max_grasps), ("paper", (1,))):
         for n in counts:
             rows = []
@@ -179,6 +181,34 @@ def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1,
             out[f"{matcher}_grasps_{n}"] = score_rows(rows)
             if matcher == "probabilistic":
                 out[f"{matcher}_grasps_{n}_by_source"] = by_source(rows, meshes)
+    return out
+
+
+def coverage_by_grasp(evidence: dict[int, list], objects: dict[int, str], contours: dict, meshes: frozenset[str],
+                      spec: MatchSpec) -> dict:
+    """How much each grasp of the enrolled shapes' episodes gave to go on, per source (mesh
+    sections, the rest) and grasp (0, 1, 2, ...: its presentation, ``episode.PRESENTATIONS``):
+    how many ok grasps, the median of their signature points (0.5 mm bins, both fingers), how
+    often the invariant index placed the object's own model there, and the median of
+    ``posterior.best_margin`` (nats). That margin bounds what the grasp can tell: no model, however well it
+    fits, gains more over unknown, while unknown starts ``log(prior_unknown / model's prior)``
+    ahead of each model (2.7 nats for the zoo's 44 models at 0.25)."""
+    grouped: dict[str, dict[int, list]] = {}
+    for episode, grasps in evidence.items():
+        name = objects[episode]
+        if name not in contours:
+            continue
+        source = "mesh" if name in meshes else "family"
+        for k, grasp, _ in grasps:
+            grouped.setdefault(source, {}).setdefault(k, []).append((grasp.points, name in grasp.placements))
+    out: dict[str, dict] = {}
+    for source, by_grasp in sorted(grouped.items()):
+        out[source] = {}
+        for k, rows in sorted(by_grasp.items()):
+            points = [p for p, _ in rows]
+            out[source][str(k)] = {"grasps": len(rows), "median_points": float(np.median(points)),
+                                   "own_model_placed": sum(placed for _, placed in rows),
+                                   "median_best_margin_nats": round(float(np.median([best_margin(p, spec) for p in points])), 2)}
     return out
 
 

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from harness.errors import ObjectError
@@ -9,10 +10,15 @@ from harness.recognition import zoo
 
 
 def test_the_versioned_zoo_is_what_the_generator_writes(tmp_path):
+    """To the files' precision (6 decimals): NumPy's sine and cosine may differ in the last bit
+    from one CPU to another, which turns a 0.000000 into -0.000000 but moves no point."""
     zoo.write_zoo(tmp_path)
     assert json.loads((tmp_path / "zoo.json").read_text()) == json.loads((zoo.ZOO_DIR / "zoo.json").read_text())
-    for path in (tmp_path / "contours").glob("*.csv"):
-        assert path.read_text() == (zoo.ZOO_DIR / "contours" / path.name).read_text(), path.name
+    written = sorted((tmp_path / "contours").glob("*.csv"))
+    assert [p.name for p in written] == sorted(p.name for p in (zoo.ZOO_DIR / "contours").glob("*.csv"))
+    for path in written:
+        new, versioned = (np.loadtxt(p, delimiter=",", skiprows=1) for p in (path, zoo.ZOO_DIR / "contours" / path.name))
+        assert new.shape == versioned.shape and np.abs(new - versioned).max() <= 1.5e-6, path.name
 
 
 def test_the_zoo_has_what_the_issue_asks_for():

@@ -87,3 +87,27 @@ def test_the_oracle_refuses_a_trial_without_the_simulators_truth():
     steps = _steps_with_truth(3, np.zeros((3, 3)))
     with pytest.raises(HarnessError, match="contour"):
         zoo_bench.on_true_contour(recon, steps, None)
+
+
+def test_the_coverage_figures_count_each_grasp_of_the_enrolled_shapes_and_bound_what_it_tells():
+    from harness.recognition.likelihood import tempered_log_likelihood
+    from harness.recognition.posterior import GraspEvidence, best_margin, grasp_evidence
+    from harness.spec import MatchSpec
+
+    spec = MatchSpec()
+
+    def grasp(points, placed_name=None):
+        return GraspEvidence({placed_name: object()} if placed_name else {}, 0.0, points, 0.0)
+
+    evidence = {1: [(0, grasp(20, "mesh-503"), None), (1, grasp(10), None)], 2: [(0, grasp(40, "circle-15"), None)],
+                3: [(0, grasp(30, "u-bean-35"), None)]}
+    objects = {1: "mesh-503", 2: "circle-15", 3: "u-bean-35"}
+    out = zoo_bench.coverage_by_grasp(evidence, objects, {"mesh-503": None, "circle-15": None}, zoo.mesh_names(), spec)
+    assert set(out) == {"mesh", "family"}  # the unknown shape's grasp is not counted
+    assert out["mesh"]["0"] == {"grasps": 1, "median_points": 20.0, "own_model_placed": 1,
+                                "median_best_margin_nats": round(best_margin(20, spec), 2)}
+    assert out["mesh"]["1"]["own_model_placed"] == 0 and out["family"]["0"]["median_points"] == 40.0
+    # the bound is what a perfect fit's likelihood has over unknown's, the way a grasp is scored
+    unknown = grasp_evidence({}, 20, spec).unknown_log_likelihood
+    assert best_margin(20, spec) == pytest.approx(tempered_log_likelihood(np.zeros(20), spec) - unknown)
+    assert best_margin(40, spec) == pytest.approx(2 * best_margin(20, spec)) and best_margin(20, spec) > 0
