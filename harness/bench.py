@@ -244,7 +244,7 @@ def reference_workload(rounds: int = 300) -> None:
 
 def machine_reference_ms(repeats: int = 5) -> float:
     """Best-of-``repeats`` milliseconds of ``reference_workload``. The VM's speed drifts by a
-    factor of three or more between hours (the same physics step 200 us one hour, 520 another):
+    factor of two or more between hours (the same physics step 200 us one hour, 520 another):
     a figure read beside this one can be compared across hours and sessions, a figure alone
     cannot."""
     best = float("inf")

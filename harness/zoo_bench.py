@@ -190,9 +190,9 @@ def coverage_by_grasp(evidence: dict[int, list], objects: dict[int, str], contou
     sections, the rest) and grasp (0, 1, 2, ...: its presentation, ``episode.PRESENTATIONS``):
     how many ok grasps, the median of their signature points (0.5 mm bins, both fingers), how
     often the invariant index placed the object's own model there, and the median of
-    ``posterior.best_margin`` (nats). That margin bounds what the grasp can tell: no model, however well it
-    fits, gains more over unknown, while unknown starts ``log(prior_unknown / model's prior)``
-    ahead of each model (2.7 nats for the zoo's 44 models at 0.25)."""
+    ``posterior.best_margin`` (nats). That margin bounds what the grasp can tell: no model,
+    however well it fits, gains more over unknown, while unknown starts ``log(prior_unknown /
+    model's prior)`` ahead of each model (2.7 nats for the zoo's 44 models at 0.25)."""
     grouped: dict[str, dict[int, list]] = {}
     for episode, grasps in evidence.items():
         name = objects[episode]

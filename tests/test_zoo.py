@@ -10,8 +10,8 @@ from harness.recognition import zoo
 
 
 def test_the_versioned_zoo_is_what_the_generator_writes(tmp_path):
-    """To the files' precision (6 decimals): NumPy's sine and cosine may differ in the last bit
-    from one CPU to another, which turns a 0.000000 into -0.000000 but moves no point."""
+    """To the files' precision (6 decimals): NumPy's trigonometric functions may differ in the
+    last bit between builds and CPUs, which turns a 0.000000 into -0.000000 but moves no point."""
     zoo.write_zoo(tmp_path)
     assert json.loads((tmp_path / "zoo.json").read_text()) == json.loads((zoo.ZOO_DIR / "zoo.json").read_text())
     written = sorted((tmp_path / "contours").glob("*.csv"))
