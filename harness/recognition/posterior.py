@@ -81,7 +81,7 @@ class Posterior:
 
 def grasp_evidence(placements: dict[str, Placement], points: int, spec: MatchSpec,
                    source: tuple | None = None, turn_deg: float | None = None) -> GraspEvidence:
-    unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
+    unknown = _every_point_at(spec.unknown_z, points, spec)
     return GraspEvidence(placements, unknown, points, missing_log_likelihood(points, unknown, spec), source, turn_deg)
 
 
@@ -94,17 +94,19 @@ def missing_log_likelihood(points: int, unknown: float, spec: MatchSpec) -> floa
     unplaced models' mass away and gave it to unknown (with ``fuse`` leaving the models no grasp
     placed out, the check set's ``check-546``, 95 mm across, 4 to 6 points a grasp, came back
     unknown at 0.73 in both episodes; keeping them and this charge, at 0.47 and 0.30)."""
-    return unknown - min(spec.missing_penalty, best_margin(points, spec, unknown))
+    return unknown - min(spec.missing_penalty, best_margin(points, spec))
 
 
-def best_margin(points: int, spec: MatchSpec, unknown: float | None = None) -> float:
+def best_margin(points: int, spec: MatchSpec) -> float:
     """What a grasp of ``points`` points can tell at most: the tempered log-likelihood of a
-    perfect fit (every residual 0, positions alone) over unknown's (``unknown``, if the caller
-    has it). However well a model fits, it gains no more over unknown from this grasp."""
-    if unknown is None:
-        unknown = float(points * student_t_logpdf(np.array(spec.unknown_z), spec.t_dof) / spec.points_per_dof)
-    perfect = float(points * student_t_logpdf(np.array(0.0), spec.t_dof) / spec.points_per_dof)
-    return perfect - unknown
+    perfect fit (every residual 0, positions alone) over unknown's. However well a model fits,
+    it gains no more over unknown from this grasp."""
+    return _every_point_at(0.0, points, spec) - _every_point_at(spec.unknown_z, points, spec)
+
+
+def _every_point_at(z: float, points: int, spec: MatchSpec) -> float:
+    """The tempered log-likelihood of ``points`` points, each ``z`` scales off."""
+    return float(points * student_t_logpdf(np.array(z), spec.t_dof) / spec.points_per_dof)
 
 
 def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -> Posterior:
