@@ -11,7 +11,8 @@ from test_match import _reconstruction
 from harness.episode import grasp_seed, grasp_spec, presentations
 from harness.recognition import probabilistic, shapes
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
-from harness.recognition.likelihood import Placement, distance_to_contour, student_t_logpdf
+from harness.recognition.contour_stack import ContourStack
+from harness.recognition.likelihood import Placement, student_t_logpdf
 from harness.recognition.match import ModelIndex
 from harness.recognition.novelty import is_novel, window_statistic
 from harness.recognition.posterior import UNKNOWN, fuse, grasp_evidence, missing_log_likelihood
@@ -110,14 +111,18 @@ def test_the_window_statistic_finds_a_local_misfit_that_a_mean_would_dilute():
     assert not is_novel(one_outlier, quiet, spec)
 
 
-def test_distance_to_contour_measures_to_the_segments_not_the_vertices():
+def test_the_contour_stack_measures_to_the_segments_not_the_vertices_each_set_on_its_own_contour():
     square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
-    from scipy.spatial import cKDTree
-
-    d, foot, along = distance_to_contour(np.array([[5.0, 1.0], [12.0, 5.0]]), square, cKDTree(square))
-    assert d == pytest.approx([1.0, 2.0])
-    assert foot == pytest.approx(np.array([[5.0, 0.0], [10.0, 5.0]]))
-    assert along == pytest.approx(np.array([[1.0, 0.0], [0.0, 1.0]]))  # the way the contour runs
+    far = square + 1000.0  # the same square elsewhere: a set placed on it must not see this one
+    stack = ContourStack([far, square])
+    points = np.array([[[5.0, 1.0], [12.0, 5.0]], [[1005.0, 1001.0], [1012.0, 1005.0]]])
+    d, foot, along = stack.feet(points, np.array([1, 0]))
+    assert d == pytest.approx(np.array([[1.0, 2.0], [1.0, 2.0]]))
+    assert foot[0] == pytest.approx(np.array([[5.0, 0.0], [10.0, 5.0]]))
+    assert foot[1] == pytest.approx(np.array([[1005.0, 1000.0], [1010.0, 1005.0]]))
+    assert along[0] == pytest.approx(np.array([[1.0, 0.0], [0.0, 1.0]]))  # the way the contour runs
+    d_only, _, none = stack.feet(points[:1], np.array([0]), tangent=False)  # the near square not stacked first
+    assert none is None and d_only[0] == pytest.approx([np.hypot(995.0, 999.0), np.hypot(988.0, 995.0)])
 
 
 def test_the_sensor_noise_widens_the_localisation_scale():

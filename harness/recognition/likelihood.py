@@ -22,7 +22,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.special import gammaln
 
-from harness.recognition.match import ModelIndex, _apply, _invariant_hits, _shortlist, _two_point_transform
+from harness.recognition.contour_stack import ContourStack
+from harness.recognition.match import ModelIndex, _invariant_hits, _shortlist, _two_point_transform
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.signature import Signature
 from harness.spec import MatchSpec
@@ -53,9 +54,11 @@ def student_t_logpdf(z: np.ndarray, nu: float) -> np.ndarray:
             - (nu + 1) / 2 * np.log1p(z * z / nu))
 
 
-def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> float:
-    """Sum of the points' t log-densities (of distance / scale), divided by ``points_per_dof``."""
-    return float(np.sum(student_t_logpdf(z, spec.t_dof)) / spec.points_per_dof)
+def tempered_log_likelihood(z: np.ndarray, spec: MatchSpec) -> np.ndarray | float:
+    """Sum of the points' t log-densities (of distance / scale) along the last axis, divided by
+    ``points_per_dof``: a float for one placement's residuals (k,), one per row for (P, k)."""
+    total = np.sum(student_t_logpdf(z, spec.t_dof), axis=-1) / spec.points_per_dof
+    return float(total) if np.ndim(total) == 0 else total
 
 
 def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex,
@@ -83,11 +86,11 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
     if only is not None:
         hits = hits[np.isin(hits[:, 1].astype(int), index.rows_of(only))] if len(hits) else hits
         shortlist_spec = replace(shortlist_spec, shortlist_models=max(len(only), 1), shortlist_margin_mm=np.inf)
+    chosen = _shortlist(hits, shortlist_spec, index.names)
+    starts = [_two_point_transform(sig.extremes[0], sig.extremes[1], index.contours[row][i], index.contours[row][j])
+              for row, i, j in chosen]
     best: dict[str, Placement] = {}
-    for row, i, j in _shortlist(hits, shortlist_spec, index.names):
-        contour = index.contours[row]
-        start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[i], contour[j])
-        placed = _placed(sig, sigma, normals, index, row, start, spec)
+    for placed in _placed_many(sig, sigma, normals, index, [row for row, _, _ in chosen], starts, spec):
         if placed.name not in best or placed.log_likelihood > best[placed.name].log_likelihood:
             best[placed.name] = placed
     return best
@@ -134,11 +137,9 @@ def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index:
         start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[int(i)], contour[int(j)])
         if abs(_wrap(start[0] - rotation)) < tolerance:
             starts.append(start)
+    starts = [start for start in starts if abs(_wrap(start[0] - rotation)) < tolerance]
     best = None
-    for start in starts:
-        if abs(_wrap(start[0] - rotation)) >= tolerance:
-            continue
-        placed = _placed(sig, sigma, normals, index, row, start, spec)
+    for placed in _placed_many(sig, sigma, normals, index, [row] * len(starts), starts, spec):
         if abs(_wrap(placed.rotation - rotation)) < tolerance and (best is None or placed.log_likelihood > best.log_likelihood):
             best = placed
     return best
@@ -152,31 +153,41 @@ def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
-def _placed(sig: Signature, sigma: np.ndarray, normals, index: ModelIndex, row: int, start, spec: MatchSpec) -> Placement:
-    """The placement ICP reaches from ``start`` (rotation, translation) on index row ``row``,
-    with its residuals and tempered log-likelihood."""
+def _placed_many(sig: Signature, sigma: np.ndarray, normals, index: ModelIndex, rows, starts,
+                 spec: MatchSpec) -> list[Placement]:
+    """The placements ICP reaches from each of ``starts`` (rotation, translation) on the index
+    row beside it in ``rows``, with their residuals and tempered log-likelihoods, all refined
+    together (``contour_stack``)."""
+    if not len(rows):
+        return []
     points = np.vstack([sig.curve1, sig.curve2])
     n1 = len(sig.curve1)
-    rotation, translation, dist, tangent = _robust_icp(points, sigma, index.contours[row], index._trees[row], *start, spec)
+    unique, slots = np.unique(np.asarray(rows, dtype=int), return_inverse=True)
+    stack = ContourStack([index.contours[r] for r in unique])
+    rotations, translations, dist, tangent = _robust_icp(points, sigma, stack, slots, starts, spec)
     z = dist / sigma
     loglik = tempered_log_likelihood(z, spec)
     angles = None
     if normals is not None:
         measured, scale_deg = normals.stacked()
-        angles = _normal_angles(measured, tangent, rotation) / scale_deg
-        loglik += spec.normal_weight * tempered_log_likelihood(angles, spec)
-    return Placement(index.names[row], row, rotation, translation, z[:n1], z[n1:], loglik, float(np.sqrt(np.mean(dist ** 2))),
-                     None if angles is None else angles[:n1], None if angles is None else angles[n1:])
+        angles = _normal_angles(measured, tangent, rotations) / scale_deg
+        loglik = loglik + spec.normal_weight * tempered_log_likelihood(angles, spec)
+    rms = np.sqrt(np.mean(dist ** 2, axis=1))
+    return [Placement(index.names[row], int(row), float(rotations[p]), translations[p], z[p, :n1], z[p, n1:],
+                      float(loglik[p]), float(rms[p]), None if angles is None else angles[p, :n1],
+                      None if angles is None else angles[p, n1:])
+            for p, row in enumerate(rows)]
 
 
-def _normal_angles(measured: np.ndarray, tangent: np.ndarray, rotation: float) -> np.ndarray:
-    """Angle (deg) between each measured normal, turned by the placement, and the model's
-    outward normal where the point lands (the contour runs counter-clockwise)."""
-    c, s = np.cos(rotation), np.sin(rotation)
-    turned = measured @ np.array([[c, s], [-s, c]])
-    model = np.stack([tangent[:, 1], -tangent[:, 0]], -1)
-    cross = turned[:, 0] * model[:, 1] - turned[:, 1] * model[:, 0]
-    return np.degrees(np.arctan2(cross, np.sum(turned * model, axis=1)))
+def _normal_angles(measured: np.ndarray, tangent: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """Angle (deg) between each measured normal (k, 2), turned by each placement's ``rotation``
+    (P,), and the model's outward normal where the point lands (``tangent`` (P, k, 2): the
+    contour runs counter-clockwise)."""
+    c, s = np.cos(rotation)[:, None], np.sin(rotation)[:, None]
+    turned = np.stack([measured[:, 0] * c - measured[:, 1] * s, measured[:, 0] * s + measured[:, 1] * c], -1)
+    model = np.stack([tangent[..., 1], -tangent[..., 0]], -1)
+    cross = turned[..., 0] * model[..., 1] - turned[..., 1] * model[..., 0]
+    return np.degrees(np.arctan2(cross, np.sum(turned * model, axis=-1)))
 
 
 #: How much wider the filter looks in a second look (``best_placements(only=...)``).
@@ -204,46 +215,36 @@ def _wide(spec: MatchSpec) -> MatchSpec:
                    placements_per_model=spec.prob_placements_per_model)
 
 
-def distance_to_contour(points: np.ndarray, contour: np.ndarray, tree, tangent: bool = True
-                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Distance of each point to the closed polyline ``contour``, the foot of it there and the
-    unit direction of the segment it lands on (None unless ``tangent``: the ICP iterations need
-    only the feet), looking at the two segments beside the nearest vertex (both at once: this
-    runs in every ICP iteration of every placement)."""
-    n = len(contour)
-    nearest = tree.query(points)[1]
-    a = contour[nearest]
-    ab = contour[np.stack([(nearest - 1) % n, (nearest + 1) % n])] - a  # (2, k, 2): before, after
-    length2 = np.maximum(np.einsum("skd,skd->sk", ab, ab), 1e-12)
-    t = np.clip(np.einsum("kd,skd->sk", points - a, ab) / length2, 0.0, 1.0)
-    foot = a + t[..., None] * ab
-    gap = points - foot
-    d = np.sqrt(np.einsum("skd,skd->sk", gap, gap))
-    after = (d[1] < d[0]).astype(int)  # a tie goes to the segment before the vertex
-    k = np.arange(len(points))
-    if not tangent:
-        return d[after, k], foot[after, k], None
-    along = ab[after, k] / np.sqrt(length2[after, k])[:, None] * np.where(after == 1, 1.0, -1.0)[:, None]
-    return d[after, k], foot[after, k], along  # ``along``: the way the contour runs
-
-
-def _robust_icp(points, sigma, contour, tree, rotation, translation, spec: MatchSpec, iterations: int = 6):
-    """Student-t-weighted point-to-contour ICP (closed-form weighted 2-D Procrustes per step)."""
+def _robust_icp(points, sigma, stack: ContourStack, slots: np.ndarray, starts, spec: MatchSpec, iterations: int = 6):
+    """Student-t-weighted point-to-contour ICP (closed-form weighted 2-D Procrustes per step) of
+    the points from each start on contour ``slots[p]`` of ``stack``; a placement stops once a
+    step moves it by less than 1e-5 rad and 1e-4 mm. Returns the rotations (P,), translations
+    (P, 2), and the final distances (P, k) and contour directions (P, k, 2)."""
     nu = spec.t_dof
+    rotation = np.array([float(r) for r, _ in starts])
+    translation = np.array([np.asarray(t, dtype=float) for _, t in starts]).reshape(-1, 2)
+    moving = np.arange(len(starts))
     for _ in range(iterations):
-        placed = _apply(points, rotation, translation)
-        dist, feet, _ = distance_to_contour(placed, contour, tree, tangent=False)
+        if not len(moving):
+            break
+        dist, feet, _ = stack.feet(_apply_many(points, rotation[moving], translation[moving]), slots[moving], tangent=False)
         z = dist / sigma
         w = (nu + 1) / (nu + z * z) / sigma ** 2
-        w = w / w.sum()
-        pc, tc = w @ points, w @ feet
-        h = (points - pc).T @ ((feet - tc) * w[:, None])
-        new_rotation = float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
+        w = w / w.sum(axis=1, keepdims=True)
+        pc, tc = w @ points, np.einsum("pk,pkd->pd", w, feet)
+        h = np.einsum("pkd,pke->pde", points[None] - pc[:, None], (feet - tc[:, None]) * w[..., None])
+        new_rotation = np.arctan2(h[:, 0, 1] - h[:, 1, 0], h[:, 0, 0] + h[:, 1, 1])
         c, s = np.cos(new_rotation), np.sin(new_rotation)
-        new_translation = tc - np.array([c * pc[0] - s * pc[1], s * pc[0] + c * pc[1]])
-        settled = abs(new_rotation - rotation) < 1e-5 and np.linalg.norm(new_translation - translation) < 1e-4
-        rotation, translation = new_rotation, new_translation
-        if settled:
-            break
-    dist, _, tangent = distance_to_contour(_apply(points, rotation, translation), contour, tree)
+        new_translation = tc - np.stack([c * pc[:, 0] - s * pc[:, 1], s * pc[:, 0] + c * pc[:, 1]], -1)
+        settled = (np.abs(new_rotation - rotation[moving]) < 1e-5) & (np.linalg.norm(new_translation - translation[moving], axis=1) < 1e-4)
+        rotation[moving], translation[moving] = new_rotation, new_translation
+        moving = moving[~settled]
+    dist, _, tangent = stack.feet(_apply_many(points, rotation, translation), slots)
     return rotation, translation, dist, tangent
+
+
+def _apply_many(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """``points`` (k, 2) under each rigid motion (P,), (P, 2): (P, k, 2), as ``match._apply``."""
+    c, s = np.cos(rotation)[:, None], np.sin(rotation)[:, None]
+    x, y = points[:, 0], points[:, 1]
+    return np.stack([x * c - y * s, x * s + y * c], -1) + translation[:, None, :]

@@ -98,7 +98,7 @@ class ModelIndex:
     names: list[str]
     spacing_mm: float
     contours: list[np.ndarray] = field(default_factory=list)  # per row (n_k, 2), CCW, mm
-    _stack: np.ndarray | None = None  # (rows, n_max, 2), NaN padded
+    _xy: np.ndarray | None = None  # (2, rows, n_max) float32, NaN padded: x and y apart, for cheap gathers
     _count: np.ndarray | None = None
     _grids: "DistanceGrids | None" = None
     _trees: list = field(default_factory=list)
@@ -121,16 +121,22 @@ class ModelIndex:
             contours += [forward, mirrored]
         index = cls(names, spacing_mm, contours)
         n_max = max((len(c) for c in contours), default=1)
-        index._stack = np.full((len(contours), n_max, 2), np.nan, dtype=np.float32)
+        stack = np.full((len(contours), n_max, 2), np.nan, dtype=np.float32)
         for k, c in enumerate(contours):
-            index._stack[k, : len(c)] = c
+            stack[k, : len(c)] = c
+        index._xy = np.ascontiguousarray(stack.transpose(2, 0, 1))
         index._count = np.array([len(c) for c in contours])
         index._grids = DistanceGrids.build(contours)
         index._trees = [cKDTree(c) for c in contours]
-        index._chords = _chord_table(index._stack, index._count)
+        index._chords = _chord_table(stack, index._count)
         index._diameter = np.array([_diameter(c) for c in contours])
         index._width = np.array([_min_width(c) for c in contours])
         return index
+
+    def samples(self, rows: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The x and y (mm, float32) of sample ``i[k]`` of row ``rows[k]``, as two columns."""
+        flat = rows * self._xy.shape[2] + i
+        return self._xy[0].ravel()[flat], self._xy[1].ravel()[flat]
 
     def rows_of(self, names) -> np.ndarray:
         """The index rows (each model's and its mirror's) of the models ``names``."""
@@ -172,19 +178,41 @@ class DistanceGrids:
             offset += grid.size
         return cls(cell_mm, np.concatenate(grids), np.array(base), np.array(origins), np.array(shapes))
 
-    def distance(self, rows: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Distance (mm, +-0.7 mm) from the points (x, y), each (k,), to the contours of ``rows``
-        (k,). Columns, not (k, 2) pairs: the invariant filter asks this of tens of thousands of
-        placements per query, and whole columns are cheaper to work on."""
-        nx, ny = self.shape[rows, 0], self.shape[rows, 1]
-        i = np.rint((x - self.origin[rows, 0]) / self.cell_mm).astype(int)
-        j = np.rint((y - self.origin[rows, 1]) / self.cell_mm).astype(int)
-        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
-        np.clip(i, 0, nx - 1, out=i)
-        np.clip(j, 0, ny - 1, out=j)
-        d = self.values[self.base[rows] + i * ny + j] * 0.1
+    def at(self, rows: np.ndarray) -> "GridRows":
+        """The grids of ``rows`` (one per placement to look up; rows repeat), gathered once."""
+        return GridRows(self.cell_mm, self.values, self.base[rows], self.origin[rows, 0], self.origin[rows, 1],
+                        self.shape[rows, 0], self.shape[rows, 1])
+
+
+@dataclass(frozen=True)
+class GridRows:
+    """``DistanceGrids`` of one row per placement: the invariant filter looks up P3, then P4
+    where P3 fits, on the same rows in both walking directions, tens of thousands of
+    placements a query; gathering each row's grid once is cheaper than per look-up."""
+
+    cell_mm: float
+    values: np.ndarray
+    base: np.ndarray
+    origin_x: np.ndarray
+    origin_y: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
+
+    def distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distance (mm, +-0.7 mm) from each point (x[k], y[k]) to the contour of row k.
+        Columns, not (k, 2) pairs: whole columns are cheaper to work on."""
+        i = np.rint((x - self.origin_x) / self.cell_mm).astype(int)
+        j = np.rint((y - self.origin_y) / self.cell_mm).astype(int)
+        inside = (i >= 0) & (i < self.nx) & (j >= 0) & (j < self.ny)
+        np.clip(i, 0, self.nx - 1, out=i)
+        np.clip(j, 0, self.ny - 1, out=j)
+        d = self.values[self.base + i * self.ny + j] * 0.1
         d[~inside] = np.inf
         return d
+
+    def where(self, keep: np.ndarray) -> "GridRows":
+        return GridRows(self.cell_mm, self.values, self.base[keep], self.origin_x[keep], self.origin_y[keep],
+                        self.nx[keep], self.ny[keep])
 
 
 def match(sig: Signature, index: ModelIndex, spec: MatchSpec | None = None) -> MatchResult:
@@ -281,7 +309,7 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec, rows: np
     c12 = np.linalg.norm(sig.extremes[1] - sig.extremes[0])
     if c12 < DEGENERATE_CHORD_MM:  # P1 = P2: no direction to turn a model onto (``DEGENERATE_CHORD_MM``)
         return np.zeros((0, 4))
-    starts = np.arange(0, index._stack.shape[1], START_STRIDE)
+    starts = np.arange(0, index._xy.shape[2], START_STRIDE)
     # the fingers press across the object, so the extremes' cross distances lie below the
     # model's diameter and about its narrowest caliper width or above: models outside that
     # range are skipped (``WIDTH_SLACK``, ``DIAMETER_SLACK_MM``)
@@ -290,25 +318,40 @@ def _invariant_hits(sig: Signature, index: ModelIndex, spec: MatchSpec, rows: np
                                 & ((1 - WIDTH_SLACK) * index._width - spec.invariant_tol_mm <= across.max()))
     if rows is not None:
         candidates = candidates[np.isin(candidates, rows)]
-    err = index._chords[lo - 1:hi][:, candidates].astype(np.int32)
-    err -= int(round(100 * c12))
-    np.abs(err, out=err)  # in place: this table is rows x starts x offsets large
-    k = np.argmin(err, axis=0)  # (rows, starts): the best offset, in 0.01 mm
-    e = np.take_along_axis(err, k[None], axis=0)[0] * 0.01
+    k, e = _best_offset(index._chords[lo - 1:hi], candidates, int(round(100 * c12)))
     e[starts[None, :] >= count[candidates][:, None]] = np.inf
-    rr, s = np.nonzero(e < spec.chord_tol_mm)
+    passed = np.flatnonzero(e < spec.chord_tol_mm)  # flat, as (row, start) pairs would gather slower
+    rr, s = np.divmod(passed, e.shape[1])
     r = candidates[rr]
-    k = k[rr, s]
-    e = e[rr, s]
+    k = k.ravel()[passed]
+    e = e.ravel()[passed]
     first, second = starts[s], (starts[s] + k + lo) % count[r]
     parts = []
     # P1 and P2 may be only ~10 mm apart, so their noise turns the placement: P3 and P4, 70 mm
     # away, can land 2 mm off even for the right model. The strict tests follow the refinement.
     limit = 2 * spec.point_tol_mm + index._grids.cell_mm + _turn_slack(sig, h)
-    for i, j in ((first, second), (second, first)):  # P1 at the start or at the end of the chord
-        keep, miss = _f2_miss(sig, index, r, i, j, limit, cap_mm)
+    at_first, at_second = index.samples(r, first), index.samples(r, second)
+    cells = index._grids.at(r)  # gathered once: both ways look at the same rows
+    for i, j, origin, target in ((first, second, at_first, at_second), (second, first, at_second, at_first)):
+        keep, miss = _f2_miss(sig, cells, origin, target, limit, cap_mm)  # P1 at the chord's start, then its end
         parts.append(np.stack([e[keep] + miss, r[keep], i[keep], j[keep]], -1))
     return np.concatenate(parts) if parts else np.zeros((0, 4))
+
+
+def _best_offset(chords: np.ndarray, candidates: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per candidate row and start, the offset (into ``chords``' first axis) whose chord is
+    nearest ``target`` (0.01 mm; the first such offset on a tie) and how far it misses (mm). One
+    pass per offset rather than an arg-min across the table's first axis: the window is a few
+    offsets and the rows x starts plane is large, and the arg-min across it was the index's
+    slowest step."""
+    best = np.abs(chords[0][candidates].astype(np.int32) - target)
+    k = np.zeros(best.shape, dtype=np.intp)
+    for offset in range(1, len(chords)):
+        err = np.abs(chords[offset][candidates].astype(np.int32) - target)
+        better = err < best
+        k[better] = offset
+        np.minimum(best, err, out=best)
+    return k, best * 0.01
 
 
 def _turn_slack(sig: Signature, spacing_mm: float) -> float:
@@ -323,28 +366,27 @@ def _turn_slack(sig: Signature, spacing_mm: float) -> float:
     return 0.5 * START_STRIDE * spacing_mm * lever / max(chord, spacing_mm)
 
 
-def _f2_miss(sig, index: ModelIndex, rows, i, j, limit: float, cap_mm: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
-    """Which placements (P1 -> sample i, P2 -> sample j) put P3 and P4 within ``limit`` of the
-    contour, and by how much they miss (sum, mm). P4 is only looked at where P3 fits."""
-    stack = index._stack
+def _f2_miss(sig, cells: "GridRows", origin, target, limit: float, cap_mm: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+    """Which placements (P1 -> ``origin``, P2 -> ``target``: x and y columns of model samples,
+    one per placement, on the rows of ``cells``) put P3 and P4 within ``limit`` of the contour,
+    and by how much they miss (sum, mm). P4 is only looked at where P3 fits."""
     a = sig.extremes[1] - sig.extremes[0]
-    origin = stack[rows, i]
-    b = stack[rows, j] - origin
-    norms = np.hypot(b[:, 0], b[:, 1]) * np.hypot(a[0], a[1])  # the turn taking a onto b, without trig
-    c = (a[0] * b[:, 0] + a[1] * b[:, 1]) / norms
-    s = (a[0] * b[:, 1] - a[1] * b[:, 0]) / norms
-    n = len(rows)
+    ox, oy = origin
+    bx, by = target[0] - ox, target[1] - oy
+    norms = np.hypot(bx, by) * np.hypot(a[0], a[1])  # the turn taking a onto b, without trig
+    c = (a[0] * bx + a[1] * by) / norms
+    s = (a[0] * by - a[1] * bx) / norms
+    n = len(ox)
     keep = np.arange(n)
     miss = np.zeros(n)
-    ox, oy = origin[:, 0], origin[:, 1]
     for p in sig.extremes[2:]:
         rel = p - sig.extremes[0]
-        d = index._grids.distance(rows, ox + (c * rel[0] - s * rel[1]), oy + (s * rel[0] + c * rel[1]))
+        d = cells.distance(ox + (c * rel[0] - s * rel[1]), oy + (s * rel[0] + c * rel[1]))
         if cap_mm < np.inf:
             np.minimum(d, cap_mm, out=d)
         fits = d < limit
         keep, miss = keep[fits], miss[fits] + d[fits]
-        rows, c, s, ox, oy = rows[fits], c[fits], s[fits], ox[fits], oy[fits]
+        cells, c, s, ox, oy = cells.where(fits), c[fits], s[fits], ox[fits], oy[fits]
     mask = np.zeros(n, dtype=bool)
     mask[keep] = True
     return mask, miss
@@ -356,18 +398,20 @@ def _shortlist(hits: np.ndarray, spec: MatchSpec, names: list[str]) -> list[tupl
     is within ``shortlist_margin_mm`` of the best of all (the local comparison is the costly part)."""
     if len(hits) == 0:
         return []
-    hits = hits[np.argsort(hits[:, 0], kind="stable")]
-    rows, first = np.unique(hits[:, 1], return_index=True)
-    best = hits[first, 0]
-    chosen_rows = rows[np.argsort(best, kind="stable")]
-    chosen_rows = [r for r in chosen_rows if hits[first[np.searchsorted(rows, r)], 0] <= hits[0, 0] + spec.shortlist_margin_mm]
-    models: list[str] = []
-    for row in chosen_rows:
-        if names[int(row)] not in models:
-            models.append(names[int(row)])
+    row_of = hits[:, 1].astype(int)
+    present = np.flatnonzero(np.bincount(row_of) > 0)
+    best = np.full(present[-1] + 1, np.inf)
+    np.minimum.at(best, row_of, hits[:, 0])  # each row's best placement, without sorting every hit
+    best = best[present]
+    ranked = np.argsort(best, kind="stable")  # ties: the lower row first
+    chosen_rows = present[ranked][best[ranked] <= best.min() + spec.shortlist_margin_mm]
+    models = list(dict.fromkeys(names[int(row)] for row in chosen_rows))  # in the rows' order
     keep = set(models[: spec.shortlist_models])
+    kept_rows = [int(r) for r in chosen_rows if names[int(r)] in keep]
+    hits = hits[np.isin(row_of, kept_rows)]
+    hits = hits[np.argsort(hits[:, 0], kind="stable")]  # best first; ties in the order found
     out = []
-    for row in (r for r in chosen_rows if names[int(r)] in keep):
+    for row in kept_rows:
         picked: list[int] = []
         for _, _, i, j in hits[hits[:, 1] == row]:
             if all(abs(i - other) > 3 for other in picked):

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.recognition.likelihood import Placement, _placed, _wrap
+from harness.recognition.likelihood import Placement, _placed_many, _wrap
 from harness.recognition.match import ModelIndex, _apply
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.signature import Signature
@@ -66,11 +66,9 @@ def search(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIn
         for v in np.argsort(score, kind="stable")[:2]:
             starts.append((float(score[v]), float(angle), vertices[v]))
     starts.sort(key=lambda s: s[0])
-    placed = []
-    for _, angle, vertex in starts[:STARTS * keep]:
-        p = _placed(sig, sigma, normals, index, row, (angle, vertex - _apply(anchor, angle, np.zeros(2))), spec)
-        if whole or abs(_wrap(p.rotation - rotation)) < tolerance:
-            placed.append(p)
+    chosen = [(angle, vertex - _apply(anchor, angle, np.zeros(2))) for _, angle, vertex in starts[:STARTS * keep]]
+    placed = [p for p in _placed_many(sig, sigma, normals, index, [row] * len(chosen), chosen, spec)
+              if whole or abs(_wrap(p.rotation - rotation)) < tolerance]
     placed.sort(key=lambda p: -p.log_likelihood)
     distinct: list[Placement] = []
     for p in placed:
