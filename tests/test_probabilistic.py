@@ -12,7 +12,7 @@ from harness.episode import grasp_seed, grasp_spec, presentations
 from harness.recognition import probabilistic, shapes
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.recognition.contour_stack import ContourStack
-from harness.recognition.likelihood import Placement, student_t_logpdf
+from harness.recognition.likelihood import TIE_NATS, Placement, beats, best_of, student_t_logpdf
 from harness.recognition.match import ModelIndex
 from harness.recognition.novelty import is_novel, window_statistic
 from harness.recognition.posterior import UNKNOWN, fuse, grasp_evidence, missing_log_likelihood
@@ -121,7 +121,7 @@ def test_the_contour_stack_measures_to_the_segments_not_the_vertices_each_set_on
     assert foot[0] == pytest.approx(np.array([[5.0, 0.0], [10.0, 5.0]]))
     assert foot[1] == pytest.approx(np.array([[1005.0, 1000.0], [1010.0, 1005.0]]))
     assert along[0] == pytest.approx(np.array([[1.0, 0.0], [0.0, 1.0]]))  # the way the contour runs
-    d_only, _, none = stack.feet(points[:1], np.array([0]), tangent=False)  # the near square not stacked first
+    d_only, _, none = stack.feet(points[:1], np.array([0]), tangent=False)  # placed on the far square: the lift keeps the near one out
     assert none is None and d_only[0] == pytest.approx([np.hypot(995.0, 999.0), np.hypot(988.0, 995.0)])
 
 
@@ -328,3 +328,14 @@ def test_a_grasp_that_tells_nothing_leaves_unknown_at_its_prior():
     assert 1.0 <= odds(posterior.probabilities[UNKNOWN]) / odds(SPEC.prior_unknown) < 2.0  # 0.83 was x 20 at 0.2
     assert posterior.unplaced > 0.5
     assert sum(posterior.probabilities.values()) + posterior.unplaced == pytest.approx(1.0)
+
+
+def test_of_placements_that_tie_within_float_noise_the_first_found_is_kept():
+    """A symmetric model fits a grasp as well turned by pi or mirrored, to 1e-13: which of those
+    is kept must not hang on the order of the arithmetic, so the first stays unless another is
+    better by more than ``TIE_NATS``."""
+    first, noise, clearly = _placement("ellipse", -6.0), _placement("ellipse", -6.0 + 1e-12), _placement("ellipse", -5.9)
+    assert best_of([first, noise]) is first and best_of([noise, first]) is noise
+    assert best_of([first, noise, clearly]) is clearly and best_of([]) is None
+    assert beats(first, None) and not beats(noise, first) and beats(clearly, first)
+    assert TIE_NATS < 1e-6  # far below any difference the posterior could tell

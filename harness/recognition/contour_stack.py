@@ -5,8 +5,11 @@ by several ICP iterations, and each iteration asks, for every point, the nearest
 placement's contour and the foot on the two segments beside it. Asked one placement at a time,
 the small-array overhead of that question was two thirds of a query's time. Here the contours are
 stacked into one k-d tree, each lifted to its own plane (z = slot x ``LIFT_MM``, far beyond any
-in-plane distance), so that one query finds every point's nearest vertex on its own contour
-exactly, and the segment arithmetic runs on all placements together.
+in-plane distance), so that one query finds every point's nearest vertex on its own contour,
+and the segment arithmetic runs on all placements together. The nearest distance is exact (the
+query's z and its contour's are the same multiple of ``LIFT_MM``, so x and y keep their float
+precision); where two vertices are equally near, which one the tree returns depends on its
+layout, as with any k-d tree.
 """
 
 from __future__ import annotations
@@ -14,13 +17,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-#: The height between two stacked contours' planes (mm): no in-plane distance comes near it, so a
-#: point's nearest vertex is always on its own contour.
+#: The height between two stacked contours' planes (mm): a point's nearest vertex is on its own
+#: contour as long as it lies within this of it (model contours are at most ~0.2 m across).
 LIFT_MM = 1.0e6
 
 
 class ContourStack:
-    """Closed polylines (each (n_k, 2), counter-clockwise, mm) stacked for ``feet``."""
+    """Closed polylines (each (n_k, 2), counter-clockwise, mm; at least one) stacked for ``feet``."""
 
     def __init__(self, contours: list[np.ndarray]):
         self.count = np.array([len(c) for c in contours])

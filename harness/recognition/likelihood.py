@@ -91,8 +91,30 @@ def best_placements(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
               for row, i, j in chosen]
     best: dict[str, Placement] = {}
     for placed in _placed_many(sig, sigma, normals, index, [row for row, _, _ in chosen], starts, spec):
-        if placed.name not in best or placed.log_likelihood > best[placed.name].log_likelihood:
+        if beats(placed, best.get(placed.name)):
             best[placed.name] = placed
+    return best
+
+
+#: A placement replaces the one kept only if its log-likelihood is higher by more than this
+#: (nats). A symmetric model fits one grasp equally well turned by pi or mirrored; those
+#: placements' log-likelihoods then differ by float noise (1e-13), and which one is kept,
+#: and so the placement's mirror flag and turn that later grasps are checked against, would
+#: depend on the order of the arithmetic. The first found is kept instead.
+TIE_NATS = 1e-9
+
+
+def beats(placed: Placement, kept: Placement | None) -> bool:
+    """Whether ``placed`` is better than ``kept`` (None: nothing kept yet) by more than a tie."""
+    return kept is None or placed.log_likelihood > kept.log_likelihood + TIE_NATS
+
+
+def best_of(options: list[Placement]) -> Placement | None:
+    """The best of ``options`` (None if there are none); on a near tie the first (``beats``)."""
+    best = None
+    for placed in options:
+        if beats(placed, best):
+            best = placed
     return best
 
 
@@ -137,12 +159,9 @@ def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index:
         start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[int(i)], contour[int(j)])
         if abs(_wrap(start[0] - rotation)) < tolerance:
             starts.append(start)
-    starts = [start for start in starts if abs(_wrap(start[0] - rotation)) < tolerance]
-    best = None
-    for placed in _placed_many(sig, sigma, normals, index, [row] * len(starts), starts, spec):
-        if abs(_wrap(placed.rotation - rotation)) < tolerance and (best is None or placed.log_likelihood > best.log_likelihood):
-            best = placed
-    return best
+    starts = [start for start in starts if abs(_wrap(start[0] - rotation)) < tolerance]  # ``also``: counted, maybe outside
+    return best_of([placed for placed in _placed_many(sig, sigma, normals, index, [row] * len(starts), starts, spec)
+                    if abs(_wrap(placed.rotation - rotation)) < tolerance])
 
 
 #: How many of the index's candidates ``placement_near`` refines (best invariant error first).

@@ -211,6 +211,7 @@ class GridRows:
         return d
 
     def where(self, keep: np.ndarray) -> "GridRows":
+        """The placements ``keep`` (a mask or indices) selects, with their rows' grids."""
         return GridRows(self.cell_mm, self.values, self.base[keep], self.origin_x[keep], self.origin_y[keep],
                         self.nx[keep], self.ny[keep])
 

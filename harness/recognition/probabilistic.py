@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import Placement, _wrap, best_placements, forced_hits, placement_near, wide_hits
+from harness.recognition.likelihood import Placement, _wrap, best_of, best_placements, forced_hits, placement_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
@@ -94,7 +94,7 @@ def _hypotheses(name: str, evidences: list[GraspEvidence], current: list, index:
             options = [p for p in (search_near(*e.source[:2], index, spec, e.source[2], row, rotation, tolerance),
                                    current[k]) if p is not None and p.row == row
                        and abs(_wrap(p.rotation - rotation)) < tolerance]
-            chosen.append(max(options, key=lambda p: p.log_likelihood) if options else None)
+            chosen.append(best_of(options))
         yield chosen
 
 
