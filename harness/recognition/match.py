@@ -280,10 +280,13 @@ def _min_width(points: np.ndarray) -> float:
 
 
 def _diameter(points: np.ndarray) -> float:
+    """The largest distance between two points (over the convex hull's vertex pairs, in C: the
+    pair scan in NumPy was a third of building a 1,000-model index)."""
     from scipy.spatial import ConvexHull
+    from scipy.spatial.distance import pdist
 
     hull = points[ConvexHull(points).vertices]
-    return float(np.sqrt(((hull[:, None, :] - hull[None, :, :]) ** 2).sum(-1).max()))
+    return float(np.sqrt(pdist(hull, "sqeuclidean").max()))
 
 
 #: A finger whose boundary is one point (a sharp corner pressed into the pad pivots there
