@@ -148,20 +148,58 @@ def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index:
     ``hits`` when placing several models on one grasp) that start within the window, and
     ``also`` (the grasp's own placement) if it lies there, each refined by ICP and kept only if
     it stays in the window."""
+    return placements_near(sig, scales, index, spec, normals, [(row, rotation, also)], tolerance, hits)[0]
+
+
+def placements_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
+                    normals: MeasuredNormals | None, requests: list[tuple[int, float, Placement | None]],
+                    tolerance: float, hits: np.ndarray | None = None) -> list[Placement | None]:
+    """``placement_near`` for each (row, rotation, also) of ``requests`` on one grasp, all
+    refined together: an episode asks this of every model, each grasp's placement as the
+    reference for the others, and one at a time the small refinements' overhead was a third of
+    an episode's recognition."""
     sigma = np.concatenate(scales)
     hits = wide_hits(sig, scales, index, spec) if hits is None else hits
-    hits = hits[hits[:, 1].astype(int) == row] if len(hits) else hits
+    by_row = _hits_by_row(hits)
+    rows, starts, owner = [], [], []
+    for q, (row, rotation, also) in enumerate(requests):
+        for start in _near_starts(sig, index, row, rotation, tolerance, also, by_row.get(row)):
+            rows.append(row)
+            starts.append(start)
+            owner.append(q)
+    out: list[Placement | None] = [None] * len(requests)
+    for placed, q in zip(_placed_many(sig, sigma, normals, index, rows, starts, spec), owner):
+        if abs(_wrap(placed.rotation - requests[q][1])) < tolerance and beats(placed, out[q]):
+            out[q] = placed
+    return out
+
+
+def _hits_by_row(hits: np.ndarray) -> dict[int, np.ndarray]:
+    """The index's candidates per row, each row's best invariant error first (ties in the order
+    found)."""
+    if not len(hits):
+        return {}
+    hits = hits[np.argsort(hits[:, 0], kind="stable")]
+    rows = hits[:, 1].astype(int)
+    order = np.argsort(rows, kind="stable")
+    bounds = np.flatnonzero(np.diff(rows[order])) + 1
+    return {int(rows[group[0]]): hits[group] for group in np.split(order, bounds)}
+
+
+def _near_starts(sig: Signature, index: ModelIndex, row: int, rotation: float, tolerance: float,
+                 also: Placement | None, hits: np.ndarray | None) -> list:
+    """The starts ``placement_near`` refines: ``also`` and the row's best candidates, up to
+    ``NEAR_STARTS`` beside ``also`` (which counts even outside the window), those whose rotation
+    is within ``tolerance`` of ``rotation``."""
     contour = index.contours[row]
     starts = [] if also is None or also.row != row else [(also.rotation, np.asarray(also.translation))]
-    for _, _, i, j in hits[np.argsort(hits[:, 0], kind="stable")] if len(hits) else ():
+    for _, _, i, j in hits if hits is not None else ():
         if len(starts) > NEAR_STARTS:
             break
         start = _two_point_transform(sig.extremes[0], sig.extremes[1], contour[int(i)], contour[int(j)])
         if abs(_wrap(start[0] - rotation)) < tolerance:
             starts.append(start)
-    starts = [start for start in starts if abs(_wrap(start[0] - rotation)) < tolerance]  # ``also``: counted, maybe outside
-    return best_of([placed for placed in _placed_many(sig, sigma, normals, index, [row] * len(starts), starts, spec)
-                    if abs(_wrap(placed.rotation - rotation)) < tolerance])
+    return [start for start in starts if abs(_wrap(start[0] - rotation)) < tolerance]
 
 
 #: How many of the index's candidates ``placement_near`` refines (best invariant error first).

@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.recognition.likelihood import Placement, _wrap, best_of, best_placements, forced_hits, placement_near, wide_hits
+from harness.recognition.likelihood import Placement, _wrap, best_of, best_placements, forced_hits, placements_near, wide_hits
 from harness.recognition.match import Candidate, ModelIndex
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.posterior import GraspEvidence, Posterior, fuse, grasp_evidence
@@ -144,8 +144,10 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     placements = [dict(e.placements) for e in evidences]
     if hits is None or any(h is None for h in hits):
         hits = [wide_hits(*e.source[:2], index, spec) for e in evidences]  # each grasp's, for every model
-    for name in sorted({n for e in evidences for n in e.placements}):
-        chosen = _consistent_set(name, evidences, hits, index, spec, tolerance)
+    names = sorted({n for e in evidences for n in e.placements})
+    near = _near_each_reference(names, evidences, hits, index, spec, tolerance)
+    for name in names:
+        chosen = _consistent_set(name, evidences, near)
         for k, placed in enumerate(chosen):
             if placed is None:
                 placements[k].pop(name, None)
@@ -154,9 +156,33 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     return [replace(e, placements=p) for e, p in zip(evidences, placements)]
 
 
-def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.ndarray], index: ModelIndex,
-                    spec: MatchSpec, tolerance: float) -> list:
-    """Per grasp, ``name``'s placement consistent with the best reference grasp (None: none fits)."""
+def _near_each_reference(names: list[str], evidences: list[GraspEvidence], hits: list[np.ndarray], index: ModelIndex,
+                         spec: MatchSpec, tolerance: float) -> dict[tuple[str, int, int], Placement | None]:
+    """(name, reference grasp r, grasp k) -> the model's placement in grasp k within the
+    tolerance of its rotation in r minus the turn between them (None: none there), for every
+    model and reference at once, one batch of refinements per grasp (``placements_near``)."""
+    keys: list[list[tuple[str, int, int]]] = [[] for _ in evidences]
+    requests: list[list] = [[] for _ in evidences]
+    for name in names:
+        for r, reference in enumerate(evidences):
+            ref = reference.placements.get(name)
+            if ref is None:
+                continue
+            for k, e in enumerate(evidences):
+                if k != r:
+                    keys[k].append((name, r, k))
+                    requests[k].append((ref.row, ref.rotation - np.radians(e.turn_deg - reference.turn_deg),
+                                        e.placements.get(name)))
+    near = {}
+    for k, e in enumerate(evidences):
+        found = placements_near(*e.source[:2], index, spec, e.source[2], requests[k], tolerance, hits[k])
+        near.update(zip(keys[k], found))
+    return near
+
+
+def _consistent_set(name: str, evidences: list[GraspEvidence], near: dict) -> list:
+    """Per grasp, ``name``'s placement consistent with the best reference grasp (None: none
+    fits), from the placements ``near`` each reference (``_near_each_reference``)."""
     best_total, best = -np.inf, [None] * len(evidences)
     for r, reference in enumerate(evidences):
         ref = reference.placements.get(name)
@@ -164,14 +190,9 @@ def _consistent_set(name: str, evidences: list[GraspEvidence], hits: list[np.nda
             continue
         chosen, total = [], 0.0
         for k, e in enumerate(evidences):
-            if k == r:
-                placed = ref
-            else:
-                rotation = ref.rotation - np.radians(e.turn_deg - reference.turn_deg)
-                placed = placement_near(*e.source[:2], index, spec, e.source[2], ref.row, rotation, tolerance,
-                                        e.placements.get(name), hits[k])
-                if placed is None:
-                    placed = _worse_than_missing(e, name)
+            placed = ref if k == r else near[(name, r, k)]
+            if placed is None:
+                placed = _worse_than_missing(e, name)
             chosen.append(placed)
             total += placed.log_likelihood if placed is not None else e.missing
         if total > best_total:
