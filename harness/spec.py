@@ -353,8 +353,12 @@ class MatchSpec:
     #: 0.008 -> 0.043; the check set at 3 grasps 0.022 -> 0.066, 4 of 18 named either way): few
     #: grasps leave the search more room to fit a wrong model than a missing placement costs
     #: the right one. Without the margin (0): 63, 67 and 69 named at 4-6 grasps, none wrong.
+    #: From 5 grasps, not 4: on another machine's six-grasp build (stop 32), starting at 4
+    #: rejected 18 of 22 unknowns at 4 grasps against 21 without the search, and named no more
+    #: (64 of 88 either way; gap 0.038 and 0.046); starting at 5 names 68 and 70 at 5 and 6
+    #: grasps against 69 and 71 with the same rejections (18, 17 of 22). 1-3 grasps never search.
     search_models: int = 8
-    search_min_grasps: int = 4
+    search_min_grasps: int = 5
     search_margin: float = 1.0
     #: Novelty test: the worst window's mean capped z^2 must stay under ``novelty_max``.
     novelty_window_mm: float = 5.0
