@@ -12,7 +12,7 @@ from harness.episode import grasp_seed, grasp_spec, presentations
 from harness.recognition import probabilistic, shapes
 from harness.recognition.calibration import calibration_gap, expected_calibration_error, reliability
 from harness.recognition.contour_stack import ContourStack
-from harness.recognition.likelihood import TIE_NATS, Placement, beats, best_of, placement_near, placements_near, student_t_logpdf
+from harness.recognition.likelihood import TIE_NATS, Placement, beats, best_of, placements_near, student_t_logpdf
 from harness.recognition.match import ModelIndex
 from harness.recognition.novelty import is_novel, window_statistic
 from harness.recognition.posterior import UNKNOWN, fuse, grasp_evidence, missing_log_likelihood
@@ -343,15 +343,15 @@ def test_of_placements_that_tie_within_float_noise_the_first_found_is_kept():
 
 def test_placements_near_one_grasp_together_are_each_as_placed_alone():
     """An episode asks every model's placement near each reference at once; refined together,
-    each must be the one ``placement_near`` finds for it alone."""
+    each must be the one it finds for that request alone."""
     index, (first, second) = _egg_grasps()
     looked = probabilistic.second_look([first, second], index, SPEC)[1]
     tolerance = np.radians(SPEC.turn_tolerance_deg)
     requests = [(p.row, p.rotation + offset, p if offset == 0.0 else None)
                 for p in looked.placements.values() for offset in (0.0, 0.3, np.pi / 2)]
     together = placements_near(*looked.source[:2], index, SPEC, looked.source[2], requests, tolerance)
-    alone = [placement_near(*looked.source[:2], index, SPEC, looked.source[2], row, rotation, tolerance, also)
-             for row, rotation, also in requests]
+    alone = [placements_near(*looked.source[:2], index, SPEC, looked.source[2], [request], tolerance)[0]
+             for request in requests]
     assert sum(p is not None for p in alone) >= len(looked.placements)  # most requests are placed
     for a, b in zip(together, alone):
         assert (a is None) == (b is None)

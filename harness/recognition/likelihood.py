@@ -109,6 +109,11 @@ def beats(placed: Placement, kept: Placement | None) -> bool:
     return kept is None or placed.log_likelihood > kept.log_likelihood + TIE_NATS
 
 
+def ranked(options: list[Placement]) -> list[Placement]:
+    """``options`` best first; placements within ``TIE_NATS`` of each other in the order given."""
+    return sorted(options, key=lambda p: -round(p.log_likelihood / TIE_NATS))
+
+
 def best_of(options: list[Placement]) -> Placement | None:
     """The best of ``options`` (None if there are none); on a near tie the first (``beats``)."""
     best = None
@@ -120,7 +125,7 @@ def best_of(options: list[Placement]) -> Placement | None:
 
 def wide_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec) -> np.ndarray:
     """The invariant index's candidates (all rows) with its tolerances ``SECOND_LOOK_WIDEN``
-    times wider: what a second look (``best_placements(only=...)``, ``placement_near``) starts
+    times wider: what a second look (``best_placements(only=...)``, ``placements_near``) starts
     from. They depend on the grasp alone, so one call serves every model looked at again."""
     return _invariant_hits(sig, index, _widened(_filter_spec(spec, np.concatenate(scales)), SECOND_LOOK_WIDEN))
 
@@ -140,27 +145,20 @@ def forced_hits(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Mo
 FORCED_MISS_CAP_MM = 100.0
 
 
-def placement_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
-                   normals: MeasuredNormals | None, row: int, rotation: float,
-                   tolerance: float, also: Placement | None = None, hits: np.ndarray | None = None) -> Placement | None:
-    """The best placement of index row ``row`` whose rotation is within ``tolerance`` (rad) of
-    ``rotation``, or None: the index's candidates for that row (``wide_hits``; pass them as
-    ``hits`` when placing several models on one grasp) that start within the window, and
-    ``also`` (the grasp's own placement) if it lies there, each refined by ICP and kept only if
-    it stays in the window."""
-    return placements_near(sig, scales, index, spec, normals, [(row, rotation, also)], tolerance, hits)[0]
-
-
 def placements_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIndex, spec: MatchSpec,
                     normals: MeasuredNormals | None, requests: list[tuple[int, float, Placement | None]],
                     tolerance: float, hits: np.ndarray | None = None) -> list[Placement | None]:
-    """``placement_near`` for each (row, rotation, also) of ``requests`` on one grasp, all
-    refined together: an episode asks this of every model, each grasp's placement as the
-    reference for the others, and one at a time the small refinements' overhead was a third of
-    an episode's recognition."""
+    """Per (row, rotation, also) of ``requests`` on one grasp, the best placement of index row
+    ``row`` whose rotation is within ``tolerance`` (rad) of ``rotation``, or None: the index's
+    candidates for that row (``wide_hits``; pass them as ``hits`` if the caller has them) that
+    start within the window, and ``also`` (the grasp's own placement) if it lies there, each
+    refined by ICP and kept only if it stays in the window. All requests are refined together:
+    an episode asks this of every model, each grasp's placement as the reference for the
+    others, and one at a time the small refinements' overhead was a third of an episode's
+    recognition."""
     sigma = np.concatenate(scales)
     hits = wide_hits(sig, scales, index, spec) if hits is None else hits
-    by_row = _hits_by_row(hits)
+    by_row = _hits_by_row(hits, {row for row, _, _ in requests})
     rows, starts, owner = [], [], []
     for q, (row, rotation, also) in enumerate(requests):
         for start in _near_starts(sig, index, row, rotation, tolerance, also, by_row.get(row)):
@@ -174,21 +172,22 @@ def placements_near(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index
     return out
 
 
-def _hits_by_row(hits: np.ndarray) -> dict[int, np.ndarray]:
-    """The index's candidates per row, each row's best invariant error first (ties in the order
-    found)."""
+def _hits_by_row(hits: np.ndarray, rows: set[int]) -> dict[int, np.ndarray]:
+    """The index's candidates of ``rows``, per row, each row's best invariant error first (ties
+    in the order found)."""
+    hits = hits[np.isin(hits[:, 1].astype(int), list(rows))] if len(hits) else hits
     if not len(hits):
         return {}
     hits = hits[np.argsort(hits[:, 0], kind="stable")]
-    rows = hits[:, 1].astype(int)
-    order = np.argsort(rows, kind="stable")
-    bounds = np.flatnonzero(np.diff(rows[order])) + 1
-    return {int(rows[group[0]]): hits[group] for group in np.split(order, bounds)}
+    of = hits[:, 1].astype(int)
+    order = np.argsort(of, kind="stable")
+    bounds = np.flatnonzero(np.diff(of[order])) + 1
+    return {int(of[group[0]]): hits[group] for group in np.split(order, bounds)}
 
 
 def _near_starts(sig: Signature, index: ModelIndex, row: int, rotation: float, tolerance: float,
                  also: Placement | None, hits: np.ndarray | None) -> list:
-    """The starts ``placement_near`` refines: ``also`` and the row's best candidates, up to
+    """The starts ``placements_near`` refines for one request: ``also`` and the row's best candidates, up to
     ``NEAR_STARTS`` beside ``also`` (which counts even outside the window), those whose rotation
     is within ``tolerance`` of ``rotation``."""
     contour = index.contours[row]
@@ -202,7 +201,7 @@ def _near_starts(sig: Signature, index: ModelIndex, row: int, rotation: float, t
     return [start for start in starts if abs(_wrap(start[0] - rotation)) < tolerance]
 
 
-#: How many of the index's candidates ``placement_near`` refines (best invariant error first).
+#: How many of the index's candidates ``placements_near`` refines per request (best invariant error first).
 NEAR_STARTS = 4
 
 

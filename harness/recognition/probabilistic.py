@@ -132,7 +132,7 @@ def turn_consistent(evidences: list[GraspEvidence], index: ModelIndex, spec: Mat
     ellipse fits each grasp of a 40 mm cylinder alone, always showing its 40 mm width to the
     fingers; turned by 90 deg between grasps it would have to show 45 mm, and does not fit. Per
     model, each grasp's placement is tried as the reference; the others are placed within the
-    tolerance of the reference's rotation minus the turn between them (``placement_near``, same
+    tolerance of the reference's rotation minus the turn between them (``placements_near``, same
     index row: a turned object is not mirrored), a grasp where none fits counts as one where the
     model was not placed, or by the model's own placement there if that fits worse
     (``_worse_than_missing``); the reference with the highest total wins. A symmetric model (a

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.recognition.likelihood import TIE_NATS, Placement, _placed_many, _wrap
+from harness.recognition.likelihood import Placement, _placed_many, _wrap, ranked
 from harness.recognition.match import ModelIndex, _apply
 from harness.recognition.normals import MeasuredNormals
 from harness.recognition.signature import Signature
@@ -67,9 +67,8 @@ def search(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: ModelIn
             starts.append((float(score[v]), float(angle), vertices[v]))
     starts.sort(key=lambda s: s[0])
     chosen = [(angle, vertex - _apply(anchor, angle, np.zeros(2))) for _, angle, vertex in starts[:STARTS * keep]]
-    placed = [p for p in _placed_many(sig, sigma, normals, index, [row] * len(chosen), chosen, spec)
-              if whole or abs(_wrap(p.rotation - rotation)) < tolerance]
-    placed.sort(key=lambda p: -round(p.log_likelihood / TIE_NATS))  # near ties keep the starts' order
+    placed = ranked([p for p in _placed_many(sig, sigma, normals, index, [row] * len(chosen), chosen, spec)
+                     if whole or abs(_wrap(p.rotation - rotation)) < tolerance])
     distinct: list[Placement] = []
     for p in placed:
         if all(abs(_wrap(p.rotation - q.rotation)) >= np.radians(DISTINCT_DEG) for q in distinct):
