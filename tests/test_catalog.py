@@ -147,3 +147,26 @@ def test_an_object_that_is_not_enrolled_comes_out_unknown(capsys, tmp_path):
     assert all(c["score"] < 0.05 for c in report["candidates"])
     assert all(p < 0.05 for name, p in report["posterior"].items() if name != "unknown")
     assert report["posterior"]["unknown"] > 0.8 and report["confidence"] == report["posterior"]["unknown"]
+
+
+def test_the_index_follows_a_model_enrolled_again_with_another_contour_in_the_same_second(tmp_path):
+    """The index is rebuilt from what is stored, not from a stamp of names and times: a model
+    forgotten and enrolled again with another contour, with the same ``created`` second, must
+    not be matched against its old contour."""
+    from harness.recognition.models import ObjectModel
+    from harness.recognition.shapes import build_shape
+    from harness.storage.catalog import add_model, forget_model, model_index
+    from harness.storage.db import open_db
+
+    db = open_db(tmp_path / "h.sqlite")
+    add_model(db, ObjectModel("thing", "cylinder", build_shape("cylinder", {"r": 20})[0]))
+    created = db["models"].get("thing")["created"]
+    before = model_index(db, 1.0)
+    forget_model(db, "thing")
+    add_model(db, ObjectModel("thing", "cylinder", build_shape("cylinder", {"r": 35})[0]))
+    with db.conn:
+        db.execute("update models set created = ? where name = 'thing'", [created])
+    after = model_index(db, 1.0)
+    width = np.ptp(after.contours[after.names.index("thing")], axis=0)
+    assert np.allclose(width, 70.0, atol=0.1) and after is not before
+    assert model_index(db, 1.0) is after  # unchanged catalogue: the same index, not a rebuild

@@ -8,6 +8,7 @@ overwrite.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import sqlite3
 from datetime import datetime, timezone
@@ -82,20 +83,38 @@ def forget_model(db: sqlite_utils.Database, name: str) -> None:
 
 
 def all_contours(db: sqlite_utils.Database) -> dict[str, np.ndarray]:
-    return {row["name"]: np.array(json.loads(row["contour"])) for row in db.query("select name, contour from models")}
+    """Every model's contour, in the order the models were enrolled (the index's row order)."""
+    return {row["name"]: np.array(json.loads(row["contour"]))
+            for row in db.query("select name, contour from models order by rowid")}
 
 
+#: The indexes built in this process, by what they were built from (``_catalogue_digest``),
+#: the most recent last; building one for 1,000 models takes seconds, a digest milliseconds.
 _INDEX_CACHE: dict = {}
+#: How many catalogues' indexes a process keeps (a script may switch between a few databases).
+INDEX_CACHE_SIZE = 4
 
 
 def model_index(db: sqlite_utils.Database, spacing_mm: float):
     """The matcher's index over every enrolled model, rebuilt only when the catalogue changed."""
     from harness.recognition.match import ModelIndex
 
-    stamp = tuple(db.execute("select count(*), max(created), group_concat(name) from models").fetchone())
-    key = (id(db.conn), spacing_mm)
-    cached = _INDEX_CACHE.get(key)
-    if cached is None or cached[0] != stamp:
-        cached = (stamp, ModelIndex.build(all_contours(db), spacing_mm))
-        _INDEX_CACHE[key] = cached
-    return cached[1]
+    key = (_catalogue_digest(db), spacing_mm)
+    index = _INDEX_CACHE.pop(key, None)
+    if index is None:
+        index = ModelIndex.build(all_contours(db), spacing_mm)
+    _INDEX_CACHE[key] = index  # most recent last
+    while len(_INDEX_CACHE) > INDEX_CACHE_SIZE:
+        del _INDEX_CACHE[next(iter(_INDEX_CACHE))]
+    return index
+
+
+def _catalogue_digest(db: sqlite_utils.Database) -> str:
+    """What the index is built from: every model's name and contour as stored, in
+    ``all_contours``' order (the order the index's rows, and so its ties, follow). A stamp of the
+    model count, the latest ``created`` and the names kept an index whose model had been
+    forgotten and enrolled again with another contour within the same second."""
+    digest = hashlib.sha256()
+    for name, contour in db.execute("select name, contour from models order by rowid"):
+        digest.update(f"{len(name)}:{name}{len(contour)}:{contour}".encode())
+    return digest.hexdigest()
