@@ -170,3 +170,18 @@ def test_the_index_follows_a_model_enrolled_again_with_another_contour_in_the_sa
     width = np.ptp(after.contours[after.names.index("thing")], axis=0)
     assert np.allclose(width, 70.0, atol=0.1) and after is not before
     assert model_index(db, 1.0) is after  # unchanged catalogue: the same index, not a rebuild
+
+
+def test_recognising_against_an_empty_catalogue_is_one_line_and_stores_nothing(capsys, tmp_path):
+    from stored_trial import store_short_trial
+
+    db = str(tmp_path / "h.sqlite")
+    trial = store_short_trial(db, "cylinder", seed=1)
+    for name in ("cylinder", "ellipse", "object-1"):
+        assert run_cli(capsys, "forget", name, "--db", db)[0] == 0
+    results = sqlite_utils.Database(db)["results"].count
+    for matcher in ("probabilistic", "paper"):
+        status, out, err = run_cli(capsys, "recognize", str(trial["id"]), "--db", db, "--matcher", matcher)
+        assert status != 0 and out == ""
+        assert len(err.strip().splitlines()) == 1 and "no models are enrolled" in err
+    assert sqlite_utils.Database(db)["results"].count == results

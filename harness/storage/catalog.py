@@ -16,7 +16,7 @@ from datetime import datetime, timezone
 import numpy as np
 import sqlite_utils
 
-from harness.errors import DatabaseError, ObjectError
+from harness.errors import DatabaseError, ModelNotFound, ObjectError
 from harness.recognition.models import ObjectModel, not_found
 from harness.recognition.shapes import make_contour
 
@@ -102,7 +102,11 @@ def model_index(db: sqlite_utils.Database, spacing_mm: float):
     key = (_catalogue_digest(db), spacing_mm)
     index = _INDEX_CACHE.pop(key, None)
     if index is None:
-        index = ModelIndex.build(all_contours(db), spacing_mm)
+        contours = all_contours(db)
+        if not contours:
+            raise ModelNotFound("no models are enrolled in this database, so there is nothing to recognise "
+                                "against; 'harness enroll NAME --shape KIND' adds one")
+        index = ModelIndex.build(contours, spacing_mm)
     _INDEX_CACHE[key] = index  # most recent last
     while len(_INDEX_CACHE) > INDEX_CACHE_SIZE:
         del _INDEX_CACHE[next(iter(_INDEX_CACHE))]
