@@ -129,8 +129,11 @@ class ModelIndex:
         index._grids = DistanceGrids.build(contours)
         index._trees = [cKDTree(c) for c in contours]
         index._chords = _chord_table(stack, index._count)
-        index._diameter = np.array([_diameter(c) for c in contours])
-        index._width = np.array([_min_width(c) for c in contours])
+        # A mirror is an isometry: a row and its mirror share the diameter and the narrowest
+        # width (the same to the bit on 1,000 random models and the zoo's), so each is found once.
+        forward = contours[0::2]
+        index._diameter = np.repeat([_diameter(c) for c in forward], 2)
+        index._width = np.repeat([_min_width(c) for c in forward], 2)
         return index
 
     def samples(self, rows: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
