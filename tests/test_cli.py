@@ -121,8 +121,16 @@ def test_trials_lists_what_each_was_recognised_as_and_is_not_cut_when_piped(caps
 
 
 def test_show_steps_is_a_table_of_the_main_columns_and_csv_has_units(capsys):
-    status, _, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--json")
+    status, trial, err = run_cli(capsys, "trial", "--object", "cylinder", "--cycles", "1", "--json")
     assert status == 0, err
+    trial = json.loads(trial)
+    status, out, _ = run_cli(capsys, "show", "1", "--json")  # the stored answer, as the trial gave it
+    shown = json.loads(out)
+    assert {k: shown[k] for k in ("recognized", "confidence", "posterior", "grasps")} == \
+        {k: trial[k] for k in ("recognized", "confidence", "posterior", "grasps")}
+    assert trial["confidence"] is not None and shown["matcher"] == "probabilistic"
+    status, out, _ = run_cli(capsys, "show", "1")
+    assert f"confidence {trial['confidence']:.2f}" in out
     status, out, _ = run_cli(capsys, "show", "1", "--steps")
     assert status == 0 and "alpha (deg)" in out and "{" not in out
     status, out, _ = run_cli(capsys, "show", "1", "--steps", "--csv")

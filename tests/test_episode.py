@@ -75,3 +75,11 @@ def test_the_trial_table_shows_the_confidence_of_a_probabilistic_answer():
               "reconstruction_rms_mm": None, "method": "paper"}
     rows = dict(trial_rows(report, "db.sqlite"))
     assert rows["recognised"] == "unknown (confidence 0.71, 2 grasps)"
+    rows = dict(trial_rows({**report, "posterior": {"box": 0.2, "disc": 0.09, "unknown": 0.71}}, "db.sqlite"))
+    assert rows["recognised"] == "unknown (confidence 0.71; box next at 0.20; 2 grasps)"
+    # unknown at 0.06 is a model leading short of the confidence asked, and the row says so
+    rows = dict(trial_rows({**report, "confidence": 0.06, "posterior": {"box": 0.93, "unknown": 0.06}}, "db.sqlite"))
+    assert rows["recognised"] == "unknown (box leads at 0.93, below match.confidence; 2 grasps)"
+    rows = dict(trial_rows({**report, "recognized": "box", "confidence": 0.97,
+                            "posterior": {"box": 0.97, "unknown": 0.02}}, "db.sqlite"))
+    assert rows["recognised"] == "box (confidence 0.97, 2 grasps)"

@@ -24,7 +24,7 @@ def trial_rows(r: dict, where) -> list[tuple[str, str]]:
         found = r["recognized"] or "unknown"
         detail = "" if r.get("score") is None or r.get("r2") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
         if r.get("confidence") is not None:
-            detail = f" (confidence {r['confidence']:.2f}, {plural(r.get('grasps') or 1, 'grasp')})"
+            detail = _confidence(r)
         rows.insert(1, ("recognised", found + detail))
         if r.get("reconstruction_rms_mm") is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))
@@ -35,6 +35,20 @@ def trial_rows(r: dict, where) -> list[tuple[str, str]]:
     if r.get("picture"):
         rows.append(("picture", r["picture"]))
     return rows
+
+
+def _confidence(r: dict) -> str:
+    """The probabilistic answer's confidence, and for unknown the leading model beside it: an
+    unknown at 0.06 means a model leads at about 0.94 but short of ``match.confidence``, which
+    the bare figure does not say."""
+    grasps = plural(r.get("grasps") or 1, "grasp")
+    models = {n: p for n, p in (r.get("posterior") or {}).items() if n != "unknown"}
+    if r.get("recognized") or not models:
+        return f" (confidence {r['confidence']:.2f}, {grasps})"
+    leader = max(models, key=models.get)  # the first of equals, in the posterior's order
+    if models[leader] > r["confidence"]:
+        return f" ({leader} leads at {models[leader]:.2f}, below match.confidence; {grasps})"
+    return f" (confidence {r['confidence']:.2f}; {leader} next at {models[leader]:.2f}; {grasps})"
 
 
 def _dead_cells(found: dict) -> str:

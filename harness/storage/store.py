@@ -109,15 +109,18 @@ def list_trials(db: sqlite_utils.Database, object_name: str | None = None, limit
 
 def latest_result(db: sqlite_utils.Database, trial_id: int) -> dict[str, Any]:
     """The latest recognition of a trial as the trial report has it (``recognized`` None when
-    unknown); empty when it was never recognised."""
-    rows = list(db.query("select recognized, candidates, reconstruction_rms_mm, method from results "
-                         "where trial_id = ? order by id desc limit 1", [trial_id]))
+    unknown; the probabilistic matcher's ``confidence``, ``posterior`` and ``grasps`` with it);
+    empty when it was never recognised."""
+    rows = list(db.query("select recognized, candidates, reconstruction_rms_mm, method, matcher, posterior, confidence, "
+                         "grasps from results where trial_id = ? order by id desc limit 1", [trial_id]))
     if not rows:
         return {}
     row = rows[0]
     top = next((c for c in json.loads(row["candidates"] or "[]") if c.get("name") == row["recognized"]), {})
     return {"recognized": row["recognized"], "score": top.get("score"), "r2": top.get("r2"),
-            "reconstruction_rms_mm": row["reconstruction_rms_mm"], "method": row["method"]}
+            "reconstruction_rms_mm": row["reconstruction_rms_mm"], "method": row["method"],
+            "matcher": row["matcher"] or "paper", "confidence": row["confidence"],
+            "posterior": json.loads(row["posterior"]) if row["posterior"] else None, "grasps": row["grasps"] or 1}
 
 
 def load_trial(db: sqlite_utils.Database, trial_id: int, with_steps: bool = True) -> dict[str, Any]:
