@@ -8,6 +8,8 @@ one more line.
 
 from __future__ import annotations
 
+import shlex
+
 import click
 
 from harness import exit_codes, interrupt
@@ -86,9 +88,27 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
         status = exit_codes.TRIAL_NOT_OK
     result = {**outcome.report, "picture": _picture(db, outcome.trial_id)}
     emit(result, as_json, lambda r: table(f"Trial {r['trial_id']}", trial_rows(r, resolve_path(db_path))))
+    which = f"--object {object_name}" if object_name else f"--object-file {shlex.quote(str(object_file))}"
+    hint = None if as_json else look_again_hint(result, grasps, which)
+    if hint:
+        click.echo(hint)
     interrupt.check()
     if status != exit_codes.OK:
         raise click.exceptions.Exit(status)
+
+
+def look_again_hint(result: dict, grasps: int, which: str) -> str | None:
+    """For an ok trial left unknown while a model leads, and only one grasp asked for: how to
+    look again. One grasp shows a stretch of boundary that names few shapes beyond Table II's
+    (on the zoo 9 of 86 at one grasp, 61 of 88 at three; README, "Recognition on the shape zoo")."""
+    models = {n: p for n, p in (result.get("posterior") or {}).items() if n != "unknown"}
+    if result.get("recognized") or result.get("status") != "ok" or grasps > 1 or not models:
+        return None
+    leader = max(models, key=models.get)
+    if models[leader] <= (result.get("confidence") or 0.0):
+        return None
+    return (f"{leader} leads but one grasp is not enough to be sure; more grasps fuse more evidence: "
+            f"harness trial {which} --grasps 3")
 
 
 def _present_again(k: int) -> None:
