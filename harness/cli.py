@@ -9,6 +9,7 @@ Every command's docstring is its ``--help`` and carries an example; the commands
 from __future__ import annotations
 
 import logging
+import sqlite3
 import sys
 
 import click
@@ -64,6 +65,12 @@ cli.add_command(sensors)
 cli.add_command(bench)
 
 
+#: SQLite's messages for a database the machine would not let us write (read-only, full, locked
+#: past the busy timeout, an I/O error): one line, not a traceback. Writers ask first
+#: (``storage.db.require_writable``); this is for what changes under a running command.
+STORAGE_FAULTS = ("readonly", "read-only", "disk", "locked", "I/O")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line in-process; returns the exit status instead of exiting."""
     try:
@@ -71,6 +78,11 @@ def main(argv: list[str] | None = None) -> int:
         status = cli.main(args=argv, prog_name="harness", standalone_mode=False)
     except HarnessError as exc:
         click.echo(f"harness: error: {exc}", err=True)
+        return exit_codes.REFUSED
+    except sqlite3.OperationalError as exc:
+        if not any(word in str(exc) for word in STORAGE_FAULTS):
+            raise  # a query of ours that is wrong: a bug, with its traceback
+        click.echo(f"harness: error: the database could not be written ({exc})", err=True)
         return exit_codes.REFUSED
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)

@@ -59,6 +59,8 @@ def _recognition(db, trial_id: int, record: TrialRecord, model, spec: TrialSpec)
              "candidates": [], "reconstruction_rms_mm": None, "method": spec.match.method, "matcher": spec.match.matcher}
     if record.status != "ok" or len(record.steps) < MIN_STEPS:
         return empty
+    if not db["models"].count:  # a contour file's trial on an empty catalogue: stored, to enrol from
+        return {**empty, "not_recognized": "no models are enrolled"}
     truth = model.contour.points if record.steps[0].true_pose is not None else None
     result = recognize_steps(db, record.steps, spec.match, true_contour_mm=truth, sensor=spec.sensor)
     store_result(db, trial_id, result, spec.match)

@@ -77,12 +77,21 @@ class SensorSpec:
             raise ConfigError.about("sensor.dead_cell_fraction", "must be in [0, 1)")
         if not 0 < self.max_value <= 4095:
             raise ConfigError.about("sensor.max_value", "must be in 1..4095 (12-bit cells)")
+        if not MIN_FRAME_RATE_HZ <= self.frame_rate_hz <= MAX_FRAME_RATE_HZ:
+            raise ConfigError.about("sensor.frame_rate_hz", f"must be within {MIN_FRAME_RATE_HZ:g}..{MAX_FRAME_RATE_HZ:g} Hz "
+                                    "(the DSA pads give about 30)")
         _check_knots(self.distal_u_bias, "sensor.distal_u_bias")
 
 
 #: The longest physics substep accepted (s): beyond it the pads' springs and the servos are
 #: integrated too coarsely to hold an object.
 MAX_TIMESTEP_S = 0.01
+#: The shortest substep accepted (s): 55 times as many substeps as the default (a trial then
+#: takes minutes); shorter only hangs a trial (at 1e-300 s the step count overflowed).
+MIN_TIMESTEP_S = 1e-4
+#: The tactile frame rates accepted (Hz): below one frame a second a trial waits minutes a move
+#: (at 1e-300 Hz it hung), above 1 kHz more frames than substeps.
+MIN_FRAME_RATE_HZ, MAX_FRAME_RATE_HZ = 1.0, 1000.0
 #: The fewest hull points of a simulated prism: fewer is not a solid the simulator can build.
 MIN_CONTOUR_POINTS = 8
 
@@ -136,6 +145,9 @@ class SimSpec:
                   "position_gain", "contour_points", "points_per_contact")
         _non_negative(self, "contact_damping", "friction", "gravity")
         _at_most(self, solver_iterations=10_000, settle_substeps=10_000, contour_points=4096, points_per_contact=1000)
+        if self.timestep_s < MIN_TIMESTEP_S:
+            raise ConfigError.about("sim.timestep_s", f"must be at least {MIN_TIMESTEP_S:g} s (a trial at the default "
+                                    "1/180 s already takes about 6,000 substeps)")
         if self.timestep_s > MAX_TIMESTEP_S:
             raise ConfigError.about("sim.timestep_s", f"must be at most {MAX_TIMESTEP_S} s (the grasp was "
                                     "measured up to 1/120 s, where the zoo's grasps already dropped objects)")
@@ -481,8 +493,11 @@ def load_trial_spec(path: str | Path | None = None, overrides: Mapping[str, Any]
             continue
         node = values
         *parents, leaf = key.split(".")
-        for parent in parents:
+        for depth, parent in enumerate(parents):
             node = node.setdefault(parent, {})
+            if not isinstance(node, dict):  # ``manipulation.cycles.x`` beside a value for ``cycles``
+                raise ConfigError.about(key, f"cannot be set: {'.'.join(parents[: depth + 1])} is a value, "
+                                        "not a section of settings")
         node[leaf] = value
     return build(TrialSpec, values).validate()
 
@@ -511,6 +526,9 @@ def _check_knots(value: Any, name: str) -> None:
     """A calibration map: (position, value) pairs with increasing positions, all finite (or none).
     A config file's malformed map (a triple, a string) is refused here in one line, not left to
     fail in numpy mid-trial."""
+    pairs = value if isinstance(value, (list, tuple)) else [value]
+    if not all(isinstance(pair, (list, tuple)) and all(_is_number(v) for v in pair) for pair in pairs):
+        raise ConfigError.about(name, "must be a list of [position, value] pairs of numbers")  # not "1", true
     try:
         knots = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -521,6 +539,10 @@ def _check_knots(value: Any, name: str) -> None:
         raise ConfigError.about(name, "must be a list of [position, value] pairs")
     if np.any(np.diff(knots[:, 0]) <= 0) or not np.all(np.isfinite(knots)):
         raise ConfigError.about(name, "needs increasing positions and finite biases")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _positive(spec: Any, *names: str) -> None:

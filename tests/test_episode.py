@@ -64,6 +64,8 @@ def test_trial_with_grasps_prints_the_fused_posterior(capsys, tmp_path):
                                     else report["posterior"]["unknown"])
     status, out, _ = run_cli(capsys, "recognize", str(report["episode"]), "--episode", "--db", db, "--json")
     assert status == 0 and json.loads(out)["posterior"] == report["posterior"]
+    status, out, err = run_cli(capsys, "recognize", str(report["episode"]), "--episode", "--db", db)
+    assert status == 0 and "Traceback" not in err and "recognised" in out  # the table, as --json
 
 
 def test_the_trial_table_shows_the_confidence_of_a_probabilistic_answer():

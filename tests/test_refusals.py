@@ -73,6 +73,25 @@ def stored_trial(capsys):
      "would never fire"),
     (("trial", "--object", "cylinder", "--fault", "drop-frame@2"), "--fault goes with"),
     (("hand", "read", "--emulate", "--tactile-port", "socket://127.0.0.1:1"), "takes no --tactile-port"),
+    (("enroll", "unknown", "--shape", "cylinder"), "is reserved"),  # the matcher's answer
+    (("enroll", "All", "--shape", "cylinder"), "is reserved"),  # the nightly's keyword
+    (("enroll", "a,b", "--shape", "cylinder"), "may not contain a comma"),
+    (("enroll", "x" * 65, "--shape", "cylinder"), "at most 64"),
+    (("enroll", "x", "--shape", "cylinder", "--height", "1e-9"), "height must be 5..1000 mm"),
+    (("enroll", "x", "--shape", "cylinder", "--height", "1e308"), "height must be 5..1000 mm"),
+    (("trial", "--object", "cylinder", "--cycles", "2", "--set", "manipulation.cycles.x=1"),
+     "manipulation.cycles is a value, not a section"),
+    (("trial", "--object", "cylinder", "--set", "manipulation=3", "--set", "manipulation.cycles=2"),
+     "manipulation is a value, not a section"),
+    (("trial", "--object", "cylinder", "--set", 'sensor.distal_u_bias=[["-20","0.1"],["20","0.2"]]'), "pairs of numbers"),
+    (("trial", "--object", "cylinder", "--set", "sensor.distal_u_bias=[[-20,true],[20,false]]"), "pairs of numbers"),
+    (("trial", "--object", "cylinder", "--set", "sim.timestep_s=1e-300"), "must be at least"),
+    (("trial", "--object", "cylinder", "--set", "sensor.frame_rate_hz=1e-300"), "must be within 1..1000 Hz"),
+    (("trials", "--limit", "9223372036854775808"), "--limit"),
+    (("replay", "1", "--fps", "nan", "--video", "never.gif"), "--fps within"),
+    (("replay", "1", "--fps", "1e-9", "--video", "never.gif"), "--fps within"),
+    (("replay", "1", "--speed", "nan", "--video", "never.gif"), "--speed must be within"),
+    (("nightly", "--objects", ",", "--seeds", "1"), "no object given"),
 ])
 def test_a_bad_input_is_one_line_and_changes_no_row(capsys, stored_trial, argv, says):
     before = _rows(stored_trial)
@@ -222,3 +241,72 @@ def test_a_model_row_an_older_harness_stored_without_height_is_listed_and_refuse
     before = _rows(stored_trial)
     assert "no usable height" in _refused(capsys, "trial", "--object", "tall")
     assert _rows(stored_trial) == before
+
+
+def test_a_contour_far_beyond_the_hands_range_is_refused_and_every_later_trial_still_runs(capsys, tmp_path,
+                                                                                          stored_trial):
+    """A contour in the wrong units (1e9 mm across) once enrolled and then broke every
+    recognition on its database; now it is refused, the catalogue as it was."""
+    huge = tmp_path / "huge.csv"
+    huge.write_text("x_mm,y_mm\n0,0\n1e9,0\n1e9,1e9\n0,1e9\n")
+    before = _rows(stored_trial)
+    assert "mm across; at most 2000 mm" in _refused(capsys, "enroll", "big", "--contour", str(huge))
+    assert _rows(stored_trial) == before
+    named = tmp_path / "unknown.csv"  # a contour file's trial is named for the file
+    named.write_text("x_mm,y_mm\n0,0\n40,0\n40,30\n0,30\n")
+    assert "is reserved" in _refused(capsys, "trial", "--object-file", str(named))
+    assert _rows(stored_trial) == before
+
+
+def test_a_read_only_database_is_refused_before_the_trial_runs(capsys, stored_trial, monkeypatch):
+    """The record is written at the trial's end: a database that cannot be written would lose
+    the whole run then, so every writer asks first."""
+    import os
+
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda path, mode, **kw: False if mode == os.W_OK and
+                        str(path) == str(stored_trial) else real_access(path, mode, **kw))
+    before = _rows(stored_trial)
+    for argv in (("trial", "--object", "cylinder"), ("enroll", "x", "--shape", "cylinder"), ("forget", "ellipse"),
+                 ("recognize", "1"), ("nightly", "--objects", "cylinder", "--seeds", "1")):
+        assert "is read-only" in _refused(capsys, *argv)
+    assert _rows(stored_trial) == before
+    status, out, _ = run_cli(capsys, "objects")  # reading still works
+    assert status == 0 and "cylinder" in out
+
+
+def test_a_database_that_fails_under_a_running_command_is_one_line(capsys, stored_trial, monkeypatch):
+    import harness.storage.catalog as catalog
+
+    def fails(db, name):
+        raise sqlite3.OperationalError("attempt to write a readonly database")
+
+    monkeypatch.setattr(catalog, "forget_model", fails)
+    assert "could not be written" in _refused(capsys, "forget", "ellipse")
+    monkeypatch.setattr(catalog, "forget_model", lambda db, name: db.execute("select * from no_such_table"))
+    with pytest.raises(sqlite3.OperationalError):  # our own wrong query stays a traceback: a bug
+        run_cli(capsys, "forget", "ellipse")
+
+
+def test_a_trial_of_a_contour_file_on_an_empty_catalogue_is_stored_to_enrol_from(capsys, tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    for name in ("cylinder", "ellipse", "object-1"):
+        assert run_cli(capsys, "forget", name, "--db", db)[0] == 0
+    oval = tmp_path / "oval.csv"
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    oval.write_text("x_mm,y_mm\n" + "".join(f"{30 * np.cos(a):.4f},{20 * np.sin(a):.4f}\n" for a in t))
+    assert "none are enrolled" in _refused(capsys, "trial", "--object-file", str(oval), "--grasps", "2", "--db", db)
+    status, out, err = run_cli(capsys, "trial", "--object-file", str(oval), "--cycles", "1", "--db", db, "--json")
+    report = json.loads(out)
+    assert status == 0 and report["status"] == "ok", err
+    assert report["not_recognized"] == "no models are enrolled" and report["recognized"] is None
+    assert run_cli(capsys, "enroll", "oval", "--from-trial", str(report["trial_id"]), "--db", db)[0] == 0
+
+
+def test_a_nightly_whose_object_never_ends_ok_exits_non_zero(capsys, tmp_path):
+    db = str(tmp_path / "h.sqlite")
+    assert run_cli(capsys, "enroll", "sliver", "--shape", "ellipse", "--param", "a=30", "--param", "b=0.8",
+                   "--db", db)[0] == 0  # thinner than the simulator's 2 mm: every trial of it ends in error
+    status, _, err = run_cli(capsys, "nightly", "--objects", "sliver", "--seeds", "1", "--workers", "1",
+                             "--out", str(tmp_path / "n"), "--db", db)
+    assert status == 1 and "no trial of sliver ended ok" in err

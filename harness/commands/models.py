@@ -64,7 +64,7 @@ def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, met
     """
     from harness.recognition import enroll as make
     from harness.storage.catalog import add_model
-    from harness.storage.db import open_db
+    from harness.storage.db import open_db, require_writable
 
     sources = [x is not None for x in (kind, contour_path, mesh_path, trial_id)]
     if sum(sources) != 1:
@@ -72,7 +72,7 @@ def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, met
     if params and kind is None:
         raise click.UsageError("--param goes with --shape")
     shape_params = _params(params)
-    db = open_db(db_path)
+    db = open_db(require_writable(db_path))
     if kind is not None:
         model = make.from_shape(name, kind, shape_params, height_mm)
     elif contour_path is not None:
@@ -161,9 +161,9 @@ def forget(name, db_path) -> None:
         harness forget wide-ellipse
     """
     from harness.storage.catalog import forget_model
-    from harness.storage.db import open_db
+    from harness.storage.db import open_db, require_writable
 
-    forget_model(open_db(db_path), name)
+    forget_model(open_db(require_writable(db_path)), name)
     click.echo(f"forgot {name}")
 
 
@@ -185,9 +185,9 @@ def recognize(trial_id, method, matcher, episode, db_path, as_json) -> None:
         harness recognize 3 --episode --json
     """
     from harness.recognize import recognize_again
-    from harness.storage.db import open_db
+    from harness.storage.db import open_db, require_writable
 
-    result = recognize_again(open_db(db_path), trial_id, method, matcher, episode)
+    result = recognize_again(open_db(require_writable(db_path)), trial_id, method, matcher, episode)
 
     def human(r):
         rows = [("trial", str(r["trial_id"])), ("object", r["object"]), ("recognised", r["recognized"] or "unknown"),
@@ -195,7 +195,7 @@ def recognize(trial_id, method, matcher, episode, db_path, as_json) -> None:
         if r.get("confidence") is not None:
             rows.append(("confidence", f"{r['confidence']:.3f} over {r['grasps']} grasp(s)"))
         rows += [(f"candidate {k + 1}", _candidate_text(c)) for k, c in enumerate(r["candidates"][:5])]
-        if r["reconstruction_rms_mm"] is not None:
+        if r.get("reconstruction_rms_mm") is not None:  # an episode's fused result has none
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS"))
         table("Recognition", rows)
 

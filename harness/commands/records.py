@@ -19,7 +19,7 @@ STEP_SCALE = {"alpha": "deg", "alpha_paper": "deg", "true_theta": "deg", "d": "m
 
 @click.command("trials")
 @click.option("--object", "object_name", default=None, metavar="NAME", help="Only trials of this object.")
-@click.option("--limit", type=click.IntRange(min=1), default=None, help="At most this many, newest first.")
+@click.option("--limit", type=click.IntRange(min=1, max=2**62), default=None, help="At most this many, newest first.")
 @db_option
 @json_option
 def trials_command(object_name, limit, db_path, as_json) -> None:

@@ -65,14 +65,16 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     from harness.episode import run_grasps
     from harness.progress import trial_progress
     from harness.runner import TrialInterrupted
-    from harness.storage.db import open_db, resolve_path
+    from harness.storage.db import open_db, require_writable, resolve_path
     from harness.watch import recording
 
     options = _hand_options(backend, connection, faults, gui, stay_open)  # flags first: nothing opened yet
     spec = spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
                      rho=rho, force=force, mu=mu, estimator=estimator, matcher=matcher)  # before the db is opened
     model = model_for(db_path, object_name, object_file)
-    db = open_db(db_path)
+    db = open_db(require_writable(db_path))
+    if grasps > 1 and not db["models"].count:
+        raise click.UsageError("--grasps fuses the grasps' evidence about enrolled models, and none are enrolled")
     status = exit_codes.OK
     interrupt.check()
     try:

@@ -25,6 +25,8 @@ def trial_rows(r: dict, where) -> list[tuple[str, str]]:
         detail = "" if r.get("score") is None or r.get("r2") is None else f" (score {r['score']:.2f}, R^2 {r['r2']:.2f})"
         if r.get("confidence") is not None:
             detail = _confidence(r)
+        if r.get("not_recognized"):
+            found, detail = "not recognised", f" ({r['not_recognized']})"
         rows.insert(1, ("recognised", found + detail))
         if r.get("reconstruction_rms_mm") is not None:
             rows.append(("reconstruction error", f"{r['reconstruction_rms_mm']:.2f} mm RMS ({r['method']} method)"))

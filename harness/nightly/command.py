@@ -1,4 +1,5 @@
-"""``harness nightly``: the regression suite, its report and its verdict (exit 1 on regression)."""
+"""``harness nightly``: the regression suite, its report and its verdict (exit 1 on regression,
+or when an object had no trial that ended ok)."""
 
 from __future__ import annotations
 
@@ -40,6 +41,7 @@ def nightly(objects, seeds, noise, workers, executor, address, out_dir, baseline
     regression: a cell's accuracy or ok fraction fell, or its median reconstruction error grew
     by more than 0.25 mm or 20 % (harness.report.RegressionThresholds), or an object of the
     baseline is missing. A cell only one run has (another noise plan) is named, not a failure.
+    Also exits 1 when no trial of an object ended ok: its accuracy is then not measured.
 
     \b
     Example:
@@ -53,9 +55,9 @@ def nightly(objects, seeds, noise, workers, executor, address, out_dir, baseline
     from harness.report.picture import reports_dir
     from harness.session import resolve_spec
     from harness.storage.catalog import get_model, model_names
-    from harness.storage.db import open_db
+    from harness.storage.db import open_db, require_writable
 
-    db = open_db(db_path)
+    db = open_db(require_writable(db_path))
     names = _names(objects, model_names(db))
     jobs = plan([get_model(db, n) for n in names], seeds, _levels(noise), resolve_spec(config_path))
     folder = Path(out_dir) if out_dir else reports_dir() / "nightly"
@@ -74,13 +76,18 @@ def nightly(objects, seeds, noise, workers, executor, address, out_dir, baseline
         click.echo(f"harness: not compared: {text}", err=True)
     for text in result.regressions:
         click.echo(f"harness: regression: {text}", err=True)
-    if result.regressions:
+    unmeasured = [n for n, b in result.summary["objects"].items() if not b["ok"]]
+    for name in unmeasured:  # every trial of it failed: its accuracy says nothing, and that is no pass
+        click.echo(f"harness: no trial of {name} ended ok; its accuracy is not measured", err=True)
+    if result.regressions or unmeasured:
         raise click.exceptions.Exit(1)
 
 
 def _names(objects: tuple[str, ...], enrolled: list[str]) -> list[str]:
     wanted = [n.strip() for item in objects for n in item.split(",") if n.strip()]
-    if not wanted or wanted == ["all"]:
+    if not wanted:  # "--objects ," names nothing: not the same as every object
+        raise click.BadParameter("no object given; use all or NAME[,NAME...]", param_hint="--objects")
+    if wanted == ["all"]:
         return enrolled
     if "all" in wanted:
         raise click.BadParameter("'all' cannot be mixed with names", param_hint="--objects")

@@ -29,6 +29,40 @@ class ObjectModel:
     source: str = ""
 
 
+#: Names a model may not have: ``unknown`` is the matcher's answer for no model, ``all`` the
+#: nightly's every-object keyword.
+RESERVED_NAMES = ("unknown", "all")
+#: The longest model name (characters): a name is typed on command lines and shown in tables.
+MAX_NAME_CHARS = 64
+#: An object's height (mm): the simulator builds no prism of 4 mm or less (four times its hull
+#: margin, ``sim.objects``), and no model may be taller than a built-in shape may be wide
+#: (``shapes.MAX_SIZE_MM``).
+HEIGHT_RANGE_MM = (5.0, 1000.0)
+
+
+def check_name(name: str) -> str:
+    """``name`` if a model may carry it, else an ``ObjectError`` saying why: one word, not a
+    reserved answer or keyword, no comma (lists of names are comma-separated)."""
+    if not name or any(c.isspace() for c in name):
+        raise ObjectError(f"model name {name!r} must be a non-empty word without spaces")
+    if name.lower() in RESERVED_NAMES:
+        raise ObjectError(f"model name {name!r} is reserved (the matcher's answer or the nightly's keyword); "
+                          "choose another")
+    if "," in name:
+        raise ObjectError(f"model name {name!r} may not contain a comma (lists of names are comma-separated)")
+    if len(name) > MAX_NAME_CHARS:
+        raise ObjectError(f"model name of {len(name)} characters; at most {MAX_NAME_CHARS}")
+    return name
+
+
+def check_height(name: str, height_mm) -> float:
+    """``height_mm`` as a float if it is a height an object can have, else an ``ObjectError``."""
+    low, high = HEIGHT_RANGE_MM
+    if not isinstance(height_mm, (int, float)) or isinstance(height_mm, bool) or not low <= height_mm <= high:
+        raise ObjectError(f"model {name!r}: height must be {low:g}..{high:g} mm, got {height_mm!r}")
+    return float(height_mm)
+
+
 def model_from_spec(spec: dict, where: str = "model") -> ObjectModel:
     """Build a model from its file form: ``name``, ``kind``, ``params``, ``height_mm``, ``source``."""
     try:

@@ -35,9 +35,16 @@ class ReplaySpec:
     def validate(self) -> "ReplaySpec":
         if not (self.gui or self.video):
             raise HarnessError("a replay needs a window (--gui) or a video (--video FILE)")
-        if self.speed <= 0 or self.every < 1 or self.fps <= 0:
-            raise HarnessError("--speed and --fps must be positive and --every at least 1")
+        if not (0 < self.speed <= MAX_SPEED and MIN_FPS <= self.fps <= MAX_FPS) or self.every < 1:
+            raise HarnessError(f"--speed must be within 0..{MAX_SPEED:g} (not 0), --fps within {MIN_FPS:g}..{MAX_FPS:g} "
+                               "and --every at least 1")
         return self
+
+
+#: The replay's pace and the video's frame rate: beyond these a GIF's frame time or the encoder's
+#: rational overflowed, and NaN compares false with every bound (checked inside them).
+MAX_SPEED = 1000.0
+MIN_FPS, MAX_FPS = 0.1, 240.0
 
 
 def true_pose(step: dict[str, Any]) -> tuple[float, float, float] | None:

@@ -17,7 +17,7 @@ import numpy as np
 import sqlite_utils
 
 from harness.errors import DatabaseError, ModelNotFound, ObjectError
-from harness.recognition.models import ObjectModel, not_found
+from harness.recognition.models import ObjectModel, check_height, check_name, not_found
 from harness.recognition.shapes import make_contour
 
 
@@ -41,10 +41,8 @@ def _model(row: dict) -> ObjectModel:
 
 
 def add_model(db: sqlite_utils.Database, model: ObjectModel) -> None:
-    if not model.name or any(c.isspace() for c in model.name):
-        raise ObjectError(f"model name {model.name!r} must be a non-empty word without spaces")
-    if not _usable_height(model.height_mm):
-        raise ObjectError(f"model {model.name!r}: height must be a positive number of mm, got {model.height_mm!r}")
+    check_name(model.name)
+    check_height(model.name, model.height_mm)
     try:
         with db.conn:
             db["models"].insert(model_row(model))

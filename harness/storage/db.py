@@ -190,6 +190,17 @@ def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
             raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
 
 
+def require_writable(path: str | os.PathLike | None = None) -> Path:
+    """The database file, if this process may write it and its folder (SQLite writes its
+    journal beside it); else a ``DatabaseError``. Asked before a trial starts: the record of
+    a trial is written at its end, and a read-only file would lose the whole run then."""
+    target = resolve_path(path)
+    for where in (target, target.parent):
+        if where.exists() and not os.access(where, os.W_OK):
+            raise DatabaseError(f"{where} is read-only: a trial, enrolment or result could not be stored there")
+    return target
+
+
 def _create(target: Path) -> None:
     """Make a new, fully migrated database at ``target``, or none at all: it is built under a
     temporary name beside it and linked into place only when complete, so a Ctrl-C or an error
