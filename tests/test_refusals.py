@@ -92,6 +92,7 @@ def stored_trial(capsys):
     (("replay", "1", "--fps", "1e-9", "--video", "never.gif"), "--fps within"),
     (("replay", "1", "--speed", "nan", "--video", "never.gif"), "--speed must be within"),
     (("nightly", "--objects", ",", "--seeds", "1"), "no object given"),
+    (("hand", "move", "1=10", "--velocity", "1e-300", "--emulate"), "--velocity"),  # 0.000 on the wire
 ])
 def test_a_bad_input_is_one_line_and_changes_no_row(capsys, stored_trial, argv, says):
     before = _rows(stored_trial)
@@ -310,3 +311,9 @@ def test_a_nightly_whose_object_never_ends_ok_exits_non_zero(capsys, tmp_path):
     status, _, err = run_cli(capsys, "nightly", "--objects", "sliver", "--seeds", "1", "--workers", "1",
                              "--out", str(tmp_path / "n"), "--db", db)
     assert status == 1 and "no trial of sliver ended ok" in err
+
+
+def test_a_malformed_hand_config_is_one_line(capsys, tmp_path):
+    broken = tmp_path / "hand.ini"
+    broken.write_text("[hand\nx\n")
+    assert "is not valid INI" in _refused(capsys, "hand", "read", "--hand-config", str(broken), "--emulate")

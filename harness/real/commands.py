@@ -176,7 +176,8 @@ def parse_assignments(assignments: tuple[str, ...]) -> dict[int, float]:
 
 @hand.command()
 @click.argument("assignments", nargs=-1, metavar="AXIS=DEG...")
-@click.option("--velocity", type=float, default=None, metavar="DEG/S", help="Velocity of every axis [default: 40].")
+@click.option("--velocity", type=click.FloatRange(min=0.1), default=None, metavar="DEG/S",
+              help="Velocity of every axis, 0.1 deg/s up to the axis' limit [default: 40].")
 @connection_options
 @json_option
 def move(assignments: tuple[str, ...], velocity: float | None, connection: dict, as_json: bool) -> None:

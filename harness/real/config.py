@@ -108,7 +108,8 @@ def _load_ini(text: str, path: Path) -> dict[str, Any]:
     try:
         parser.read_string(text, source=str(path))
     except configparser.Error as exc:
-        raise ConfigError(f"hand config file {path} is not valid INI: {exc}") from None
+        reason = " ".join(str(exc).split())  # configparser's message spans lines (file, line, text)
+        raise ConfigError(f"hand config file {path} is not valid INI: {reason}") from None
     if not parser.has_section("hand"):
         raise ConfigError(f"hand config file {path} has no [hand] section")
     return dict(parser["hand"])
