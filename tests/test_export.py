@@ -144,6 +144,7 @@ def _snapshot(db_path):
     (["{id}", "--out", "{tmp}/x.txt"], 1),  # no format, and the name does not say
     (["{id}", "--format", "tar", "--out", "{tmp}/x.tar"], 2),  # unknown format
     (["{id}", "--out", "{file}/under-a-file.mcap"], 1),  # unwritable
+    (["{id}", "--format", "npz", "--out", "{tmp}/x.csv"], 1),  # the name says another format
 ])
 def test_bad_input_is_one_line_and_writes_nothing(stored, tmp_path, capsys, args, code):
     db, trial_id, _ = stored

@@ -36,9 +36,12 @@ def writer(fmt: str) -> Callable[[TrialExport, Path], None]:
 
 def format_of(path: Path, fmt: str | None) -> str:
     """The format asked for, else the one the file name ends with."""
-    chosen = fmt or path.suffix.lstrip(".").lower()
+    suffix = path.suffix.lstrip(".").lower()
+    chosen = fmt or suffix
     if chosen not in FORMATS:
         raise HarnessError(f"cannot tell the format of {str(path)!r}; give --format {'|'.join(FORMATS)}")
+    if suffix in FORMATS and suffix != chosen:  # npz bytes in a .csv would mislead every tool that opens it
+        raise HarnessError(f"{str(path)!r} names a .{suffix} file but --format is {chosen}; make them agree")
     return chosen
 
 
