@@ -296,6 +296,10 @@ MIN_SPACING_MM, MAX_SPACING_MM = 0.01, 20.0
 
 
 MATCHERS = ("probabilistic", "paper")
+#: Bounds of the noise model's scales (``MatchSpec``): a normal scale of 0.01 deg already calls
+#: every measured normal off by hundreds of scales, and unknown 100 scales off never wins.
+MIN_SIGMA_NORMAL_DEG = 0.01
+MAX_UNKNOWN_Z = 100.0
 
 
 @dataclass(frozen=True)
@@ -409,6 +413,12 @@ class MatchSpec:
             raise ConfigError("match.confidence must be in (0, 1] and match.prior_unknown in (0, 1)")
         if self.sigma_floor_mm <= 0 and self.spread_weight <= 0:
             raise ConfigError("match.sigma_floor_mm or match.spread_weight must be positive")
+        # Scales beyond these overflow the Student-t log-density (squares of 1e300 z-scores),
+        # which then ranked models by NaN and warned from NumPy mid-trial.
+        if self.sigma_normal_deg < MIN_SIGMA_NORMAL_DEG:
+            raise ConfigError.about("match.sigma_normal_deg", f"must be at least {MIN_SIGMA_NORMAL_DEG:g} deg")
+        if self.unknown_z > MAX_UNKNOWN_Z:
+            raise ConfigError.about("match.unknown_z", f"must be at most {MAX_UNKNOWN_Z:g} scales")
 
 
 @dataclass(frozen=True)

@@ -93,6 +93,8 @@ def stored_trial(capsys):
     (("replay", "1", "--speed", "nan", "--video", "never.gif"), "--speed must be within"),
     (("nightly", "--objects", ",", "--seeds", "1"), "no object given"),
     (("hand", "move", "1=10", "--velocity", "1e-300", "--emulate"), "--velocity"),  # 0.000 on the wire
+    (("trial", "--object", "cylinder", "--set", "match.sigma_normal_deg=1e-300"), "must be at least 0.01 deg"),
+    (("trial", "--object", "cylinder", "--set", "match.unknown_z=1e300"), "must be at most 100 scales"),
 ])
 def test_a_bad_input_is_one_line_and_changes_no_row(capsys, stored_trial, argv, says):
     before = _rows(stored_trial)
