@@ -95,6 +95,8 @@ def stored_trial(capsys):
     (("hand", "move", "1=10", "--velocity", "1e-300", "--emulate"), "--velocity"),  # 0.000 on the wire
     (("trial", "--object", "cylinder", "--set", "match.sigma_normal_deg=1e-300"), "must be at least 0.01 deg"),
     (("trial", "--object", "cylinder", "--set", "match.unknown_z=1e300"), "must be at most 100 scales"),
+    (("enroll", "x", "--shape", "cylinder", "--section-z", "40"), "--section-z goes with --mesh"),
+    (("enroll", "x", "--shape", "cylinder", "--method", "pose"), "--method goes with --from-trial"),
 ])
 def test_a_bad_input_is_one_line_and_changes_no_row(capsys, stored_trial, argv, says):
     before = _rows(stored_trial)

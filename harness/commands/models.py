@@ -71,6 +71,10 @@ def enroll(name, kind, params, contour_path, mesh_path, section_z, trial_id, met
         raise click.UsageError("give exactly one of --shape, --contour, --mesh, --from-trial")
     if params and kind is None:
         raise click.UsageError("--param goes with --shape")
+    if section_z is not None and mesh_path is None:
+        raise click.UsageError("--section-z goes with --mesh")
+    if method is not None and trial_id is None:
+        raise click.UsageError("--method goes with --from-trial")
     shape_params = _params(params)
     db = open_db(require_writable(db_path))
     if kind is not None:
