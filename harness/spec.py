@@ -537,7 +537,8 @@ def _check_knots(value: Any, name: str) -> None:
     A config file's malformed map (a triple, a string) is refused here in one line, not left to
     fail in numpy mid-trial."""
     pairs = value if isinstance(value, (list, tuple)) else [value]
-    if not all(isinstance(pair, (list, tuple)) and all(_is_number(v) for v in pair) for pair in pairs):
+    if not all(isinstance(pair, (list, tuple)) and len(pair) == 2 and all(_is_number(v) for v in pair)
+               for pair in pairs):
         raise ConfigError.about(name, "must be a list of [position, value] pairs of numbers")  # not "1", true
     try:
         knots = np.array(value, dtype=float)

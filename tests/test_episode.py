@@ -91,9 +91,9 @@ def test_a_single_grasp_left_unknown_while_a_model_leads_says_how_to_look_again(
     from harness.commands.run import look_again_hint
 
     leading = {"status": "ok", "recognized": None, "confidence": 0.06, "posterior": {"box": 0.93, "unknown": 0.06}}
-    hint = look_again_hint(leading, 1, "--object box")
-    assert "box leads" in hint and hint.endswith("harness trial --object box --grasps 3")
-    assert look_again_hint(leading, 3, "--object box") is None  # more grasps were asked for already
-    assert look_again_hint({**leading, "confidence": 0.9, "posterior": {"box": 0.05, "unknown": 0.9}}, 1, "x") is None
-    assert look_again_hint({**leading, "recognized": "box", "confidence": 0.97}, 1, "x") is None
-    assert look_again_hint({**leading, "status": "dropped"}, 1, "x") is None
+    hint = look_again_hint(leading, 1)
+    assert hint.startswith("box leads") and "--grasps 3" in hint
+    assert look_again_hint(leading, 3) is None  # more grasps were asked for already
+    assert look_again_hint({**leading, "confidence": 0.9, "posterior": {"box": 0.05, "unknown": 0.9}}, 1) is None
+    assert look_again_hint({**leading, "recognized": "box", "confidence": 0.97}, 1) is None
+    assert look_again_hint({**leading, "status": "dropped"}, 1) is None

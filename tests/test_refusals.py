@@ -255,8 +255,17 @@ def test_a_contour_far_beyond_the_hands_range_is_refused_and_every_later_trial_s
     huge = tmp_path / "huge.csv"
     huge.write_text("x_mm,y_mm\n0,0\n1e9,0\n1e9,1e9\n0,1e9\n")
     before = _rows(stored_trial)
-    assert "mm across; at most 2000 mm" in _refused(capsys, "enroll", "big", "--contour", str(huge))
+    assert "mm across; at most 4000 mm" in _refused(capsys, "enroll", "big", "--contour", str(huge))
+    assert "mm across" in _refused(capsys, "trial", "--object-file", str(huge))
     assert _rows(stored_trial) == before
+    with sqlite3.connect(stored_trial) as conn:  # as an older harness, which did not check, stored it
+        conn.execute("insert into models (name, kind, params, contour, height_mm, source, created) values "
+                     "('big', 'contour', '{}', ?, 100.0, '', '')", [json.dumps([[0, 0], [1e9, 0], [1e9, 1e9], [0, 1e9]])])
+    before = _rows(stored_trial)
+    assert "'harness forget big' removes it" in _refused(capsys, "recognize", "1")
+    assert _rows(stored_trial) == before
+    assert run_cli(capsys, "forget", "big")[0] == 0 and run_cli(capsys, "recognize", "1")[0] == 0
+    before = _rows(stored_trial)
     named = tmp_path / "unknown.csv"  # a contour file's trial is named for the file
     named.write_text("x_mm,y_mm\n0,0\n40,0\n40,30\n0,30\n")
     assert "is reserved" in _refused(capsys, "trial", "--object-file", str(named))

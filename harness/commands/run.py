@@ -8,8 +8,6 @@ one more line.
 
 from __future__ import annotations
 
-import shlex
-
 import click
 
 from harness import exit_codes, interrupt
@@ -71,8 +69,9 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
     options = _hand_options(backend, connection, faults, gui, stay_open)  # flags first: nothing opened yet
     spec = spec_from(config_path, settings, cycles=cycles, delta_theta=delta_theta, delta_alpha=delta_alpha,
                      rho=rho, force=force, mu=mu, estimator=estimator, matcher=matcher)  # before the db is opened
+    require_writable(db_path)  # before anything opens (or makes) it: a trial is stored at its end
     model = model_for(db_path, object_name, object_file)
-    db = open_db(require_writable(db_path))
+    db = open_db(db_path)
     if grasps > 1 and not db["models"].count:
         raise click.UsageError("--grasps fuses the grasps' evidence about enrolled models, and none are enrolled")
     status = exit_codes.OK
@@ -90,8 +89,7 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
         status = exit_codes.TRIAL_NOT_OK
     result = {**outcome.report, "picture": _picture(db, outcome.trial_id)}
     emit(result, as_json, lambda r: table(f"Trial {r['trial_id']}", trial_rows(r, resolve_path(db_path))))
-    which = f"--object {object_name}" if object_name else f"--object-file {shlex.quote(str(object_file))}"
-    hint = None if as_json else look_again_hint(result, grasps, which)
+    hint = None if as_json else look_again_hint(result, grasps)
     if hint:
         click.echo(hint)
     interrupt.check()
@@ -99,7 +97,7 @@ def trial(object_name, object_file, backend, seed, config_path, settings, cycles
         raise click.exceptions.Exit(status)
 
 
-def look_again_hint(result: dict, grasps: int, which: str) -> str | None:
+def look_again_hint(result: dict, grasps: int) -> str | None:
     """For an ok trial left unknown while a model leads, and only one grasp asked for: how to
     look again. One grasp shows a stretch of boundary that names few shapes beyond Table II's
     (on the zoo 9 of 86 at one grasp, 61 of 88 at three; README, "Recognition on the shape zoo")."""
@@ -109,8 +107,8 @@ def look_again_hint(result: dict, grasps: int, which: str) -> str | None:
     leader = max(models, key=models.get)
     if models[leader] <= (result.get("confidence") or 0.0):
         return None
-    return (f"{leader} leads but one grasp is not enough to be sure; more grasps fuse more evidence: "
-            f"harness trial {which} --grasps 3")
+    return (f"{leader} leads, but one grasp is not enough to be sure: run the same trial with --grasps 3 "
+            "to present the object again and fuse the evidence")
 
 
 def _present_again(k: int) -> None:

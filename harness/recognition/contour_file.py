@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from harness.errors import ObjectError
-from harness.recognition.models import ObjectModel, check_name
-from harness.recognition.shapes import Contour, make_contour
+from harness.recognition.models import ObjectModel, check_not_reserved
+from harness.recognition.shapes import Contour, check_extent, make_contour
 
 COLUMNS = ("x_mm", "y_mm")
 
@@ -58,6 +58,7 @@ def model_from_file(path: str | Path, height_mm: float = 100.0) -> ObjectModel:
     path = Path(path)
     if path.suffix.lower() != ".csv":
         raise ObjectError(f"{path}: expected a .csv contour file (columns {','.join(COLUMNS)})")
-    check_name(path.stem)  # the trial's object is named for the file
+    check_not_reserved(path.stem, "a contour file's object name")  # the trial's object is named for the file
     contour = read_contour_csv(path)
+    check_extent(contour.points, str(path))
     return ObjectModel(path.stem, "contour", contour, height_mm, {}, f"file {path}")

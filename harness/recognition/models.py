@@ -45,13 +45,20 @@ def check_name(name: str) -> str:
     reserved answer or keyword, no comma (lists of names are comma-separated)."""
     if not name or any(c.isspace() for c in name):
         raise ObjectError(f"model name {name!r} must be a non-empty word without spaces")
-    if name.lower() in RESERVED_NAMES:
-        raise ObjectError(f"model name {name!r} is reserved (the matcher's answer or the nightly's keyword); "
-                          "choose another")
+    check_not_reserved(name)
     if "," in name:
         raise ObjectError(f"model name {name!r} may not contain a comma (lists of names are comma-separated)")
     if len(name) > MAX_NAME_CHARS:
         raise ObjectError(f"model name of {len(name)} characters; at most {MAX_NAME_CHARS}")
+    return name
+
+
+def check_not_reserved(name: str, what: str = "model name") -> str:
+    """``name`` unless it is reserved (``RESERVED_NAMES``, any case): a trial's object named
+    ``unknown`` could not be told from the matcher's answer, and broke ``harness report``."""
+    if name.lower() in RESERVED_NAMES:
+        raise ObjectError(f"{what} {name!r} is reserved (the matcher's answer or the nightly's keyword); "
+                          "choose another")
     return name
 
 

@@ -96,10 +96,6 @@ def make_contour(points: np.ndarray, name: str = "contour") -> Contour:
                           "(the simulator cannot build a finer prism); resample it")
     if not np.all(np.isfinite(pts)):
         raise ObjectError(f"{name}: contour has non-finite coordinates")
-    extent = float(np.ptp(pts, axis=0).max()) if len(pts) else 0.0
-    if extent > MAX_EXTENT_MM:
-        raise ObjectError(f"{name}: contour is {extent:.4g} mm across; at most {MAX_EXTENT_MM:g} mm (the largest "
-                          "a built-in shape makes; the SDH2 holds objects up to ~140 mm): check its units are mm")
     closed = len(pts) >= 2 and bool(np.all(np.abs(pts[0] - pts[-1]) <= CLOSE_TOL_MM))
     if closed:  # the first point repeated: closed as written, whatever its closing edge's length
         pts = pts[:-1]
@@ -223,10 +219,21 @@ SHAPES: dict[str, ShapeKind] = {
 #: The largest length a shape parameter may have (mm): the SDH2 spans a few hundred mm at most,
 #: and beyond this the outline's arithmetic overflows.
 MAX_SIZE_MM = 1000.0
-#: The widest contour accepted (mm): a built-in shape's largest (a circle of radius
-#: ``MAX_SIZE_MM``). A contour in metres read as millimetres, or in micrometres, is far off;
-#: enrolled at 1e9 mm one broke every later recognition on its database (arrays past memory).
-MAX_EXTENT_MM = 2 * MAX_SIZE_MM
+#: The widest contour enrolled or grasped (mm): wider than any built-in shape (object-1 at its
+#: largest parameters spans about 3,000 mm). A contour in micrometres read as millimetres is far
+#: wider; enrolled at 1e9 mm one broke every later recognition on its database (arrays past
+#: memory).
+MAX_EXTENT_MM = 4 * MAX_SIZE_MM
+
+
+def check_extent(points: np.ndarray, name: str) -> None:
+    """An ``ObjectError`` for a contour wider than ``MAX_EXTENT_MM``. Checked where contours come
+    in (enrolment, a contour file's trial) and where the index is built, not on every contour
+    made: a model an older harness stored stays listable and forgettable."""
+    extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    if extent > MAX_EXTENT_MM:
+        raise ObjectError(f"{name}: contour is {extent:.4g} mm across; at most {MAX_EXTENT_MM:g} mm (the SDH2 "
+                          "holds objects up to ~140 mm): check its units are mm")
 #: Parameters that are not lengths, with their ranges (the polygon's corners, the bean's dent as
 #: a fraction of its radius, the superellipse's exponent).
 PARAM_RANGES = {"n": (0.0, 64.0), "dent": (0.0, 0.9)}

@@ -18,7 +18,7 @@ import sqlite_utils
 
 from harness.errors import DatabaseError, ModelNotFound, ObjectError
 from harness.recognition.models import ObjectModel, check_height, check_name, not_found
-from harness.recognition.shapes import make_contour
+from harness.recognition.shapes import check_extent, make_contour
 
 
 def model_row(model: ObjectModel) -> dict:
@@ -43,6 +43,7 @@ def _model(row: dict) -> ObjectModel:
 def add_model(db: sqlite_utils.Database, model: ObjectModel) -> None:
     check_name(model.name)
     check_height(model.name, model.height_mm)
+    check_extent(model.contour.points, f"model {model.name!r}")
     try:
         with db.conn:
             db["models"].insert(model_row(model))
@@ -94,16 +95,24 @@ INDEX_CACHE_SIZE = 4
 
 
 def model_index(db: sqlite_utils.Database, spacing_mm: float):
-    """The matcher's index over every enrolled model, rebuilt only when the catalogue changed."""
+    """The matcher's index over every enrolled model, rebuilt only when the catalogue changed.
+    The digest and the index come from the same rows read once: another process enrolling
+    between two reads cannot file one catalogue's index under another's digest."""
     from harness.recognition.match import ModelIndex
 
-    key = (_catalogue_digest(db), spacing_mm)
+    rows = db.execute("select name, contour from models order by rowid").fetchall()  # all_contours' order
+    key = (_catalogue_digest(rows), spacing_mm)
     index = _INDEX_CACHE.pop(key, None)
     if index is None:
-        contours = all_contours(db)
-        if not contours:
+        if not rows:
             raise ModelNotFound("no models are enrolled in this database, so there is nothing to recognise "
                                 "against; 'harness enroll NAME --shape KIND' adds one")
+        contours = {name: np.array(json.loads(text)) for name, text in rows}
+        for name, points in contours.items():
+            try:
+                check_extent(points, f"model {name!r}")
+            except ObjectError as exc:  # stored by an older harness, which did not check it
+                raise ObjectError(f"{exc}; 'harness forget {name}' removes it") from None
         index = ModelIndex.build(contours, spacing_mm)
     _INDEX_CACHE[key] = index  # most recent last
     while len(_INDEX_CACHE) > INDEX_CACHE_SIZE:
@@ -111,12 +120,12 @@ def model_index(db: sqlite_utils.Database, spacing_mm: float):
     return index
 
 
-def _catalogue_digest(db: sqlite_utils.Database) -> str:
+def _catalogue_digest(rows: list[tuple[str, str]]) -> str:
     """What the index is built from: every model's name and contour as stored, in
     ``all_contours``' order (the order the index's rows, and so its ties, follow). A stamp of the
     model count, the latest ``created`` and the names kept an index whose model had been
     forgotten and enrolled again with another contour within the same second."""
     digest = hashlib.sha256()
-    for name, contour in db.execute("select name, contour from models order by rowid"):
+    for name, contour in rows:
         digest.update(f"{len(name)}:{name}{len(contour)}:{contour}".encode())
     return digest.hexdigest()

@@ -195,7 +195,10 @@ def require_writable(path: str | os.PathLike | None = None) -> Path:
     journal beside it); else a ``DatabaseError``. Asked before a trial starts: the record of
     a trial is written at its end, and a read-only file would lose the whole run then."""
     target = resolve_path(path)
-    for where in (target, target.parent):
+    journal = [Path(f"{target}{suffix}") for suffix in ("-wal", "-shm")]
+    # the folder matters only where SQLite must make a file in it: the database or its journal
+    needs_folder = not target.exists() or not all(j.exists() for j in journal)
+    for where in [target, *journal] + ([target.parent] if needs_folder else []):
         if where.exists() and not os.access(where, os.W_OK):
             raise DatabaseError(f"{where} is read-only: a trial, enrolment or result could not be stored there")
     return target
@@ -222,7 +225,10 @@ def _create(target: Path) -> None:
         raise DatabaseError(f"{target} could not be created ({exc.strerror or exc})") from None
     finally:
         for suffix in ("", "-wal", "-shm"):
-            Path(f"{building}{suffix}").unlink(missing_ok=True)
+            try:
+                Path(f"{building}{suffix}").unlink(missing_ok=True)
+            except OSError:  # a read-only file system, where nothing was made to remove
+                pass
 
 
 def _open(target: Path) -> sqlite_utils.Database:
