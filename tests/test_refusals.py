@@ -278,15 +278,21 @@ def test_a_read_only_database_is_refused_before_the_trial_runs(capsys, stored_tr
     import os
 
     real_access = os.access
+    locked = {str(stored_trial), str(stored_trial.parent)}  # as on a read-only mount
     monkeypatch.setattr(os, "access", lambda path, mode, **kw: False if mode == os.W_OK and
-                        str(path) == str(stored_trial) else real_access(path, mode, **kw))
-    before = _rows(stored_trial)
+                        str(path) in locked else real_access(path, mode, **kw))
+    before, digest = _rows(stored_trial), hashlib.sha256(stored_trial.read_bytes()).hexdigest()
     for argv in (("trial", "--object", "cylinder"), ("enroll", "x", "--shape", "cylinder"), ("forget", "ellipse"),
                  ("recognize", "1"), ("nightly", "--objects", "cylinder", "--seeds", "1")):
         assert "is read-only" in _refused(capsys, *argv)
     assert _rows(stored_trial) == before
-    status, out, _ = run_cli(capsys, "objects")  # reading still works
-    assert status == 0 and "cylinder" in out
+    # reading still works, through a read-only connection that leaves the file's bytes alone
+    for argv in (("objects",), ("trials", "--json"), ("show", "1", "--json")):
+        status, out, err = run_cli(capsys, *argv)
+        assert status == 0 and "cylinder" in out, err
+    exported = stored_trial.parent.parent / "t1.csv"
+    assert run_cli(capsys, "export", "1", "--out", str(exported))[0] == 0 and exported.stat().st_size > 0
+    assert hashlib.sha256(stored_trial.read_bytes()).hexdigest() == digest
 
 
 def test_a_database_that_fails_under_a_running_command_is_one_line(capsys, stored_trial, monkeypatch):

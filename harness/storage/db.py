@@ -175,6 +175,8 @@ def open_db(path: str | os.PathLike | None = None) -> sqlite_utils.Database:
         raise DatabaseError(f"database path is a folder: {target}")
     if not target.exists():
         _create(target)
+    elif not _writable(target):
+        return _open_read_only(target)
     deadline = time.monotonic() + BUSY_TIMEOUT_MS / 1000
     delay = 0.02
     while True:
@@ -195,13 +197,60 @@ def require_writable(path: str | os.PathLike | None = None) -> Path:
     journal beside it); else a ``DatabaseError``. Asked before a trial starts: the record of
     a trial is written at its end, and a read-only file would lose the whole run then."""
     target = resolve_path(path)
+    blocked = _read_only_part(target)
+    if blocked is not None:
+        raise DatabaseError(f"{blocked} is read-only: a trial, enrolment or result could not be stored there")
+    return target
+
+
+def _read_only_part(target: Path) -> Path | None:
+    """The first of the database, its journal and (where SQLite must make a file in it) its
+    folder that this process may not write; None when all may be."""
     journal = [Path(f"{target}{suffix}") for suffix in ("-wal", "-shm")]
-    # the folder matters only where SQLite must make a file in it: the database or its journal
     needs_folder = not target.exists() or not all(j.exists() for j in journal)
     for where in [target, *journal] + ([target.parent] if needs_folder else []):
         if where.exists() and not os.access(where, os.W_OK):
-            raise DatabaseError(f"{where} is read-only: a trial, enrolment or result could not be stored there")
-    return target
+            return where
+    return None
+
+
+def _writable(target: Path) -> bool:
+    return _read_only_part(target) is None
+
+
+def _open_read_only(target: Path) -> sqlite_utils.Database:
+    """A database this process may not write (an archive on a read-only mount, a file of
+    another user's): opened for reading as it is, if it is ours and fully migrated.
+
+    With its write-ahead journal beside it (rows not yet in the file), a plain read-only
+    connection, which reads the journal; SQLite needs to make its shared memory for that, so on
+    a read-only file system this is refused rather than shown without those rows. Without one,
+    ``immutable``: the file is all there is, and SQLite then needs nothing beside it."""
+    wal = Path(f"{target}-wal")
+    journal = wal.exists() and wal.stat().st_size > 0
+    uri = f"{target.resolve().as_uri()}?mode=ro" + ("" if journal else "&immutable=1")
+    try:
+        conn = sqlite3.connect(uri, uri=True, timeout=BUSY_TIMEOUT_MS / 1000)
+        tables = [r[0] for r in conn.execute("select name from sqlite_master where type = 'table'")]
+    except sqlite3.DatabaseError as exc:
+        if journal:
+            raise DatabaseError(f"{target} is read-only with its journal {wal.name} beside it, which SQLite cannot "
+                                f"read there ({exc}); copy the database and its -wal file somewhere writable") from None
+        raise DatabaseError(f"{target} is not a usable harness database ({exc})") from None
+    db = sqlite_utils.Database(conn)
+    try:
+        ours = Migrations.migrations_table in tables and conn.execute(
+            f"select count(*) from {Migrations.migrations_table} where migration_set = ?", [migrations.name]).fetchone()[0]
+        if not ours:
+            raise DatabaseError(f"{target} is read-only and not a harness database: it was left as it was")
+        if migrations.pending(db):
+            raise DatabaseError(f"{target} is read-only and was made by an older harness: its schema cannot be "
+                                "brought up to date there; copy it somewhere writable")
+        _check_tables(db, target)
+    except BaseException:
+        conn.close()
+        raise
+    return db
 
 
 def _create(target: Path) -> None:
