@@ -21,7 +21,7 @@ from harness.commands.options import (
     spec_from,
     spec_options,
 )
-from harness.commands.views import trial_rows
+from harness.commands.views import most_probable_model, trial_rows
 from harness.errors import HarnessError
 from harness.real.commands import connection_options, fault_option
 from harness.text import plural
@@ -101,13 +101,10 @@ def look_again_hint(result: dict, grasps: int) -> str | None:
     """For an ok trial left unknown while a model leads, and only one grasp asked for: how to
     look again. One grasp shows a stretch of boundary that names few shapes beyond Table II's
     (on the zoo 9 of 86 at one grasp, 61 of 88 at three; README, "Recognition on the shape zoo")."""
-    models = {n: p for n, p in (result.get("posterior") or {}).items() if n != "unknown"}
-    if result.get("recognized") or result.get("status") != "ok" or grasps > 1 or not models:
+    best = most_probable_model(result)
+    if best is None or result.get("status") != "ok" or grasps > 1 or best[1] <= (result.get("confidence") or 0.0):
         return None
-    leader = max(models, key=models.get)
-    if models[leader] <= (result.get("confidence") or 0.0):
-        return None
-    return (f"{leader} leads, but one grasp is not enough to be sure: run the same trial with --grasps 3 "
+    return (f"{best[0]} leads, but one grasp is not enough to be sure: run the same trial with --grasps 3 "
             "to present the object again and fuse the evidence")
 
 

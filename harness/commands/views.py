@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from harness.recognition.posterior import UNKNOWN
 from harness.text import plural
 
 
@@ -39,18 +40,28 @@ def trial_rows(r: dict, where) -> list[tuple[str, str]]:
     return rows
 
 
+def most_probable_model(r: dict) -> tuple[str, float] | None:
+    """For an answer left unknown, the most probable model of its posterior and its probability
+    (the first of equals, in the posterior's order); None when a model was named or none is listed."""
+    models = {n: p for n, p in (r.get("posterior") or {}).items() if n != UNKNOWN}
+    if r.get("recognized") or not models:
+        return None
+    leader = max(models, key=models.get)
+    return leader, models[leader]
+
+
 def _confidence(r: dict) -> str:
     """The probabilistic answer's confidence, and for unknown the leading model beside it: an
     unknown at 0.06 means a model leads at about 0.94 but short of ``match.confidence``, which
     the bare figure does not say."""
     grasps = plural(r.get("grasps") or 1, "grasp")
-    models = {n: p for n, p in (r.get("posterior") or {}).items() if n != "unknown"}
-    if r.get("recognized") or not models:
+    best = most_probable_model(r)
+    if best is None:
         return f" (confidence {r['confidence']:.2f}, {grasps})"
-    leader = max(models, key=models.get)  # the first of equals, in the posterior's order
-    if models[leader] > r["confidence"]:
-        return f" ({leader} leads at {models[leader]:.2f}, below match.confidence; {grasps})"
-    return f" (confidence {r['confidence']:.2f}; {leader} next at {models[leader]:.2f}; {grasps})"
+    leader, p = best
+    if p > r["confidence"]:
+        return f" ({leader} leads at {p:.2f}, below match.confidence; {grasps})"
+    return f" (confidence {r['confidence']:.2f}; {leader} next at {p:.2f}; {grasps})"
 
 
 def _dead_cells(found: dict) -> str:

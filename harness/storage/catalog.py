@@ -83,8 +83,16 @@ def forget_model(db: sqlite_utils.Database, name: str) -> None:
 
 def all_contours(db: sqlite_utils.Database) -> dict[str, np.ndarray]:
     """Every model's contour, in the order the models were enrolled (the index's row order)."""
-    return {row["name"]: np.array(json.loads(row["contour"]))
-            for row in db.query("select name, contour from models order by rowid")}
+    return _contours(_contour_rows(db))
+
+
+def _contour_rows(db: sqlite_utils.Database) -> list[tuple[str, str]]:
+    """(name, contour as stored) of every model, in the order they were enrolled."""
+    return db.execute("select name, contour from models order by rowid").fetchall()
+
+
+def _contours(rows: list[tuple[str, str]]) -> dict[str, np.ndarray]:
+    return {name: np.array(json.loads(text)) for name, text in rows}
 
 
 #: The indexes built in this process, by what they were built from (``_catalogue_digest``),
@@ -100,14 +108,14 @@ def model_index(db: sqlite_utils.Database, spacing_mm: float):
     between two reads cannot file one catalogue's index under another's digest."""
     from harness.recognition.match import ModelIndex
 
-    rows = db.execute("select name, contour from models order by rowid").fetchall()  # all_contours' order
+    rows = _contour_rows(db)
     key = (_catalogue_digest(rows), spacing_mm)
     index = _INDEX_CACHE.pop(key, None)
     if index is None:
         if not rows:
             raise ModelNotFound("no models are enrolled in this database, so there is nothing to recognise "
                                 "against; 'harness enroll NAME --shape KIND' adds one")
-        contours = {name: np.array(json.loads(text)) for name, text in rows}
+        contours = _contours(rows)
         for name, points in contours.items():
             try:
                 check_extent(points, f"model {name!r}")
