@@ -97,6 +97,12 @@ def stored_trial(capsys):
     (("trial", "--object", "cylinder", "--set", "match.unknown_z=1e300"), "must be at most 100 scales"),
     (("enroll", "x", "--shape", "cylinder", "--section-z", "40"), "--section-z goes with --mesh"),
     (("enroll", "x", "--shape", "cylinder", "--method", "pose"), "--method goes with --from-trial"),
+    (("enroll", "x", "--shape", "polygon", "--param", "n=3.5"), "must be a whole number of at least 3"),
+    (("enroll", "x", "--shape", "polygon", "--param", "n=2"), "must be a whole number of at least 3"),
+    (("enroll", "x", "--shape", "cylinder", "--param", "r=10", "--param", "r=12"), "r is given twice"),
+    (("emulate", "--serve-seconds", "-1"), "--serve-seconds"),
+    (("export", "1", "--out", ""), "--out"),
+    (("export", "1", "--out", "/dev/null/trial.csv"), "/dev/null is a file, not a folder"),
 ])
 def test_a_bad_input_is_one_line_and_changes_no_row(capsys, stored_trial, argv, says):
     before = _rows(stored_trial)
@@ -336,3 +342,32 @@ def test_a_malformed_hand_config_is_one_line(capsys, tmp_path):
     broken = tmp_path / "hand.ini"
     broken.write_text("[hand\nx\n")
     assert "is not valid INI" in _refused(capsys, "hand", "read", "--hand-config", str(broken), "--emulate")
+
+
+@pytest.mark.parametrize("text, says", [
+    ("x_mm,y_mm,z_mm\n0,0,1\n10,0,1\n10,10,1\n", "expected the header x_mm,y_mm"),
+    ("x_mm,y_mm\n0,0\n10,0,5\n10,10\n0,10\n", "line 3: expected two values x_mm,y_mm, got 3"),
+])
+def test_a_contour_file_with_a_third_column_is_refused_not_cut(capsys, tmp_path, text, says):
+    path = tmp_path / "part.csv"
+    path.write_text(text)
+    db = tmp_path / "d.sqlite"
+    assert says in _refused(capsys, "enroll", "part", "--contour", str(path), "--db", str(db))
+    assert not db.exists() or all("part" not in row for row in _rows(db).get("models", []))
+
+
+def test_a_mesh_whose_section_holds_two_bodies_is_refused(capsys, tmp_path):
+    import trimesh
+
+    two = trimesh.util.concatenate([trimesh.creation.box((40, 30, 50)),
+                                    trimesh.creation.box((20, 20, 50)).apply_translation((50, 0, 0))])
+    two.export(tmp_path / "two.stl")
+    db = str(tmp_path / "d.sqlite")
+    line = _refused(capsys, "enroll", "two", "--mesh", str(tmp_path / "two.stl"), "--db", db)
+    assert "2 separate outlines" in line
+    sliver = trimesh.util.concatenate([trimesh.creation.box((40, 30, 50)),
+                                       trimesh.creation.box((2, 2, 50)).apply_translation((50, 0, 0))])
+    sliver.export(tmp_path / "sliver.stl")  # 4 of 1,200 mm^2: a stray loop, not a body
+    status, out, err = run_cli(capsys, "enroll", "one", "--mesh", str(tmp_path / "sliver.stl"), "--db", db, "--json")
+    assert status == 0, err
+    assert json.loads(out)["name"] == "one"

@@ -107,6 +107,8 @@ def _params(items: tuple[str, ...]) -> dict[str, float]:
             raise click.BadParameter(f"expected K=V with a number, got {item!r}", param_hint="--param") from None
         if not math.isfinite(number):
             raise click.BadParameter(f"{key.strip()} must be a finite number, got {value.strip()}", param_hint="--param")
+        if key.strip() in out:  # the last one silently won, so a typo'd repeat changed the shape
+            raise click.BadParameter(f"{key.strip()} is given twice", param_hint="--param")
         out[key.strip()] = number
     return out
 

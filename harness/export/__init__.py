@@ -72,7 +72,9 @@ def _write_atomically(write, item: TrialExport, path: Path) -> None:
         write(item, partial)
         os.replace(partial, path)
     except OSError as exc:
-        raise HarnessError(f"cannot write {path}: {exc.strerror or exc}") from None
+        blocker = next((p for p in path.parents if p.exists() and not p.is_dir()), None)
+        reason = f"{blocker} is a file, not a folder" if blocker else exc.strerror or exc
+        raise HarnessError(f"cannot write {path}: {reason}") from None
     finally:
         if partial.exists():
             partial.unlink()

@@ -32,6 +32,8 @@ def export(trial_ids, fmt, out_path, db_path, as_json) -> None:
     from harness.export import export_trials, format_of
     from harness.storage.db import open_db
 
+    if not out_path.strip():  # Path("") is the working folder: files would land there unasked
+        raise click.BadParameter("is empty; give a file or a folder", param_hint="--out")
     out = Path(out_path)
     chosen = format_of(out, fmt) if len(trial_ids) == 1 and not out.is_dir() else (fmt or _folder_format())
     paths = export_trials(open_db(db_path), list(trial_ids), chosen, out)

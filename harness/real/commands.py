@@ -236,7 +236,8 @@ def off(connection: dict, as_json: bool) -> None:
               help="The emulated experimenter holds this object once the fingers face each other, and lets "
                    "go once both fingers grip it with F^d.")
 @fault_option
-@click.option("--serve-seconds", type=float, default=None, help="Stop after this long [default: until Ctrl-C].")
+@click.option("--serve-seconds", type=click.FloatRange(min=0.0, max=1e9), default=None,
+              help="Stop after this long [default: until Ctrl-C].")
 @json_option
 def emulate(transport, sdh_tcp_port, tactile_tcp_port, can_interface, can_channel, seed, object_name, faults,
             serve_seconds, as_json) -> None:

@@ -31,12 +31,12 @@ def read_contour_csv(path: str | Path) -> Contour:
     if not rows:
         raise ObjectError(f"{path}: empty file; expected a header {','.join(COLUMNS)} and one point a row")
     header = [cell.strip().lower() for cell in rows[0]]
-    if header[:2] != list(COLUMNS):
+    if header != list(COLUMNS):  # a third column (a z, a unit) would be dropped unseen
         raise ObjectError(f"{path}: line 1: expected the header {','.join(COLUMNS)}, got {','.join(rows[0])}")
     points = []
     for number, row in enumerate(rows[1:], start=2):
-        if len(row) < 2:
-            raise ObjectError(f"{path}: line {number}: expected two values x_mm,y_mm")
+        if len(row) != 2:
+            raise ObjectError(f"{path}: line {number}: expected two values x_mm,y_mm, got {len(row)}")
         try:
             points.append((float(row[0]), float(row[1])))
         except ValueError:

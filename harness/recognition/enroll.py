@@ -2,8 +2,8 @@
 or what a stored trial reconstructed.
 
 Meshes (STL/OBJ/PLY, through trimesh) are taken to be in millimetres with the prism's axis
-along z; the contour is their section at mid-height (or ``section_z_mm``), the largest closed
-loop there. A reconstruction covers two stretches of the boundary only; the model made from it
+along z; the contour is their section at mid-height (or ``section_z_mm``), its one closed loop
+(stray slivers aside). A reconstruction covers two stretches of the boundary only; the model made from it
 is the convex hull of both (our choice: it is closed, and exactly what the fingers felt where
 they felt it).
 """
@@ -60,10 +60,28 @@ def from_mesh(name: str, path: str | Path, section_z_mm: float | None = None, he
     polygons = [p for p in planar.polygons_full if p.area > 0]
     if not polygons:
         raise ObjectError(f"{path}: the section at z = {z:g} mm is not a closed outline")
-    outline = max(polygons, key=lambda p: p.area)
+    outline = _one_outline(polygons, f"{path}: the section at z = {z:g} mm")
     contour = make_contour(np.array(outline.exterior.coords), str(path))
     return ObjectModel(name, "mesh", contour, _height(height_mm, float(hi - lo)), {"section_z_mm": round(z, 4)},
                        f"mesh {path}")
+
+
+#: A loop of a section smaller than this share of the largest one's area is a mesh's stray
+#: sliver, not a second body.
+STRAY_AREA_SHARE = 0.02
+
+
+def _one_outline(polygons: list, where: str):
+    """The section's one outline: its largest loop, when every other is a stray sliver. Two
+    bodies (a mug's wall and handle, two parts side by side) are refused: the model would be one
+    of them, and the fingers would hold both."""
+    polygons = sorted(polygons, key=lambda p: p.area, reverse=True)
+    bodies = [p for p in polygons if p.area >= STRAY_AREA_SHARE * polygons[0].area]
+    if len(bodies) > 1:
+        areas = ", ".join(f"{p.area:.0f}" for p in bodies[:4])
+        raise ObjectError(f"{where} has {len(bodies)} separate outlines (areas {areas} mm^2); a grasped "
+                          "prism has one: choose another --section-z or enrol one part's mesh")
+    return polygons[0]
 
 
 def from_reconstruction(name: str, trial_id: int, curves_mm: list[np.ndarray], method: str,

@@ -234,9 +234,14 @@ def check_extent(points: np.ndarray, name: str) -> None:
     if extent > MAX_EXTENT_MM:
         raise ObjectError(f"{name}: contour is {extent:.4g} mm across; at most {MAX_EXTENT_MM:g} mm (the SDH2 "
                           "holds objects up to ~140 mm): check its units are mm")
+
+
 #: Parameters that are not lengths, with their ranges (the polygon's corners, the bean's dent as
 #: a fraction of its radius, the superellipse's exponent).
 PARAM_RANGES = {"n": (0.0, 64.0), "dent": (0.0, 0.9)}
+#: Parameters that count something, with their least value: a polygon's corners (3.5 used to
+#: become a triangle silently).
+WHOLE_PARAMS = {("polygon", "n"): 3}
 
 
 def build_shape(kind: str, params: dict[str, float] | None = None) -> tuple[Contour, dict[str, float]]:
@@ -255,4 +260,7 @@ def build_shape(kind: str, params: dict[str, float] | None = None) -> tuple[Cont
         low, high = PARAM_RANGES.get(key, (0.0, MAX_SIZE_MM))
         if not low <= value <= high:
             raise ObjectError(f"shape {kind}: parameter {key} must be within {low:g}..{high:g}, got {value:g}")
+        least = WHOLE_PARAMS.get((kind, key))
+        if least is not None and (value != round(value) or value < least):
+            raise ObjectError(f"shape {kind}: parameter {key} must be a whole number of at least {least}, got {value:g}")
     return make_contour(family.build(**resolved), kind), resolved
