@@ -3,7 +3,7 @@
 Points are (x, z) in metres in finger 0's base frame; angles in radians; the direction of
 rotation ``s`` is +1 counter-clockwise (x to the right, z up), -1 clockwise.
 
-Two readings of ours, both documented in the README:
+Two readings of ours (docs/how-it-works.md documents the first):
 * Force regulation: as printed, the paper adds +rho to d when F <= F_min, which would open a
   grasp that is already too weak. We apply the signs that regulate: a weak grasp closes
   (d - rho), a strong one opens (d + rho).

@@ -102,7 +102,7 @@ class SimSpec:
 
     #: One physics substep. 1/180 s: against 1/240 a quarter fewer substeps a trial, as many
     #: zoo trials ok, and the zoo's recognition within two episodes either way over two pairs
-    #: of seeds (README, "Recognition on the shape zoo"); at 1/120 s the zoo's grasps dropped
+    #: of seeds (docs/measurements.md, "Recognition on the shape zoo"); at 1/120 s the zoo's grasps dropped
     #: objects.
     timestep_s: float = 1.0 / 180.0
     solver_iterations: int = 100
@@ -136,7 +136,7 @@ class SimSpec:
     #: at 160 (``harness.sim.sensing``). On a pad's flat part the engine's contact hops from one
     #: facet to the next (1.6 mm apart on a 40 mm circle at 160 points): the sensing bench's p95
     #: against the engine was 0.63 mm at 160, 0.46 at 320 (the engine 0.54 and 0.34 mm p95 from
-    #: the exact contour), for a trial's physics a fifth slower (README, "Measured").
+    #: the exact contour), for a trial's physics a fifth slower (docs/measurements.md).
     contour_points: int = 320
 
     def validate(self) -> None:
@@ -263,9 +263,9 @@ class ManipulationSpec:
     #: cylinder and object-1; 2.5 mm 38-58 deg and 0.112 mm; half a cell (1.7 mm) 52-58 deg but
     #: 0.214 mm, as the far contacts then reached the flat part of the pad, where the engine's
     #: contact was spread over several manifold points (``harness.sim.sensing``). Checked beyond
-    #: Table II on the zoo and on issue 10's sizes and boxes (README, "Measured"). Since the
+    #: Table II on the zoo and on issue 10's sizes and boxes (docs/measurements.md). Since the
     #: solver's contacts follow the object (``SimSpec.contact_breaking_threshold``) half a cell
-    #: names more of the zoo but one model wrong, surely (README): 2.5 mm stays.
+    #: names more of the zoo but one model wrong, surely (docs/how-it-works.md): 2.5 mm stays.
     edge_margin_m: float = 0.0025
     #: A finger whose force falls below this after a move is losing its contact (rolling off a
     #: corner or a flat's end): the direction ends before the contact is gone.

@@ -122,7 +122,7 @@ def contact_patch(layout: PadLayout, weights: np.ndarray) -> np.ndarray:
     ``--noise high`` (10 counts of noise against a 12-count threshold) about one cell in nine
     passes on its own. Such cells also added to the pad's force, so to the indentation the
     contact point is moved in by, and so to every reconstructed point (``--noise high``: a
-    reconstruction RMS of 0.23-0.31 mm on Table II, 0.07-0.12 with the patch; README).
+    reconstruction RMS of 0.23-0.31 mm on Table II, 0.07-0.12 with the patch; docs/measurements.md).
     So the contact's place, force and indentation are the patch's; ``values`` stay the pad's."""
     means = row_means(layout, weights)
     lit = np.flatnonzero(means > 0.0)

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Every number of the README's recognition table, in one go (about 30 min of one core on the
+# Every number of the recognition table (README, docs/measurements.md), in one go (about 30 min of one core on the
 # lab VM). Builds the trials (physics) once, then scores them offline. Usage:
 #   scripts/zoo_measure.sh OUT_DIR [WORKERS]
 set -e

@@ -89,7 +89,7 @@ def test_pads_locate_contacts_from_the_flat_part_to_the_tip_on_shapes_they_were_
     assert u.min() < -0.009 and u.max() > 0.008  # both the flat part and the rounded tip
     error = np.array([s.error_m for s in samples])
     assert np.median(error[u > 0.0]) < 0.3e-3
-    assert np.median(error[u < -0.005]) < 1.0e-3  # the flat part: see the README on Bullet's manifold
+    assert np.median(error[u < -0.005]) < 1.0e-3  # the flat part: see docs/how-it-works.md on Bullet's manifold
     centroid_error = []
     for s in samples:
         layout = PAD_BY_NAME[f"finger{s.finger}_{s.part}"]

@@ -48,6 +48,7 @@ class Placement:
     def mirrored(self) -> bool:
         return self.row % 2 == 1
 
+
 def student_t_logpdf(z: np.ndarray, nu: float) -> np.ndarray:
     """log density of the standard Student-t with ``nu`` degrees of freedom."""
     return (gammaln((nu + 1) / 2) - gammaln(nu / 2) - 0.5 * np.log(nu * np.pi)
