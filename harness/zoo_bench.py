@@ -20,6 +20,10 @@ how much each grasp of the enrolled shapes gave to go on (``coverage_by_grasp``)
 another database's catalogue. ``--oracle`` scores the same grasps on perfect points (each moved
 onto the true contour, ``on_true_contour``): a diagnostic of whether sensing or coverage limits
 recognition, never an estimate. After a physics change, rebuild and evaluate again.
+
+``python -m harness.zoo_bench frontier --db zoo.sqlite --grasps 3`` weighs the same placements
+under 1,800 settings of the decision (``decision_frontier``): whether any reaches a target on
+top-1 and unknowns rejected at once, and the best trade-offs.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from harness.decision_frontier import Grid, placed_episodes, summary, sweep
 from harness.episode import grasp_seed, new_episode, run_grasp
 from harness.errors import HarnessError
 from harness.nightly.executors import run_local
@@ -184,6 +189,24 @@ def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1,
     return out
 
 
+def frontier_db(db_path: str, spec: MatchSpec, grasps: int = 3, oracle: bool = False, grid: Grid = Grid()) -> dict:
+    """``decision_frontier``'s figures for the stored episodes' ok grasps among the first
+    ``grasps`` (all of them weighed: no early stop), placed at ``spec`` against the database's
+    models; ``oracle``: on perfect points (``on_true_contour``)."""
+    db = open_db(db_path)
+    contours = all_contours(db)
+    index = ModelIndex.build(contours, spec.spacing_mm)
+    evidence = trial_evidence(db, spec, index, oracle)
+    objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
+    grouped: dict[str, list] = {}
+    for episode, stored in sorted(evidence.items()):
+        grouped.setdefault(objects[episode], []).append([g[1] for g in stored if g[0] < grasps])
+    episodes = placed_episodes(grouped, set(contours), index, spec)
+    rows = sweep(episodes, index.models, spec, grid)
+    return {"points": "true contour (oracle)" if oracle else "reconstructed", "grasps": grasps,
+            "models": len(contours), **summary(episodes, rows, spec)}
+
+
 def coverage_by_grasp(evidence: dict[int, list], objects: dict[int, str], contours: dict, meshes: frozenset[str],
                       spec: MatchSpec) -> dict:
     """How much each grasp of the enrolled shapes' episodes gave to go on, per source (mesh
@@ -275,11 +298,22 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--oracle", action="store_true",
                    help="a diagnostic: score each grasp's points moved onto the object's true contour (the "
                         "simulator's truth), what perfect sensing would give at the same coverage")
+    f = sub.add_parser("frontier", help="how far the decision's settings move top-1 against unknowns rejected "
+                                        "(harness.decision_frontier)")
+    f.add_argument("--db", required=True)
+    f.add_argument("--grasps", type=int, default=3, help="weigh each episode's ok grasps among the first N")
+    f.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   help="a match spec value the placements are found with, e.g. sigma_floor_mm=0.15")
+    f.add_argument("--oracle", action="store_true", help="on perfect points, as evaluate --oracle")
     args = parser.parse_args(argv)
     try:
         if args.command == "build":
             only = args.only.split(",") if args.only else None
             out = build(args.db, args.seeds, args.grasps, args.workers, only, args.first_seed, args.check)
+        elif args.command == "frontier":
+            if args.grasps < 1:
+                parser.error(f"--grasps {args.grasps}: at least 1")
+            out = frontier_db(args.db, _spec_from(args, parser), args.grasps, args.oracle)
         else:
             out = _evaluate(args, parser)
     except HarnessError as error:
@@ -291,7 +325,17 @@ def main(argv: list[str] | None = None) -> int:
 def _evaluate(args, parser: argparse.ArgumentParser) -> dict:
     """``evaluate`` from its arguments; a bad one ends with argparse's one-line error, and a
     database that does not exist is refused rather than created empty."""
-    for path in (args.db, args.models):
+    spec = _spec_from(args, parser)
+    try:
+        grasps = tuple(int(g) for g in args.grasps.split(","))
+    except ValueError:
+        parser.error(f"--grasps {args.grasps}: comma-separated whole numbers, e.g. 1,3")
+    return evaluate_db(args.db, spec, grasps, TABLE_II if args.enrolled == "table2" else None, args.models, args.oracle)
+
+
+def _spec_from(args, parser: argparse.ArgumentParser) -> MatchSpec:
+    """The match spec with ``--set`` applied, once the databases named are known to exist."""
+    for path in (args.db, getattr(args, "models", None)):
         if path is not None and not Path(path).is_file():
             parser.error(f"no database at {path}")
     spec = resolve_spec(None).match
@@ -305,13 +349,9 @@ def _evaluate(args, parser: argparse.ArgumentParser) -> dict:
             overrides[key] = type(current)(raw) if not isinstance(current, str) else raw
         except ValueError:
             parser.error(f"--set {item}: {key} must be a {type(current).__name__}")
-    try:
-        grasps = tuple(int(g) for g in args.grasps.split(","))
-    except ValueError:
-        parser.error(f"--grasps {args.grasps}: comma-separated whole numbers, e.g. 1,3")
     spec = replace(spec, **overrides)
     spec.validate()
-    return evaluate_db(args.db, spec, grasps, TABLE_II if args.enrolled == "table2" else None, args.models, args.oracle)
+    return spec
 
 
 if __name__ == "__main__":

@@ -31,9 +31,16 @@ def evidence(sig: Signature, scales: tuple[np.ndarray, np.ndarray], index: Model
 
 
 def decide(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> Posterior:
+    return fuse(placed(evidences, index, spec), index.models, spec)
+
+
+def placed(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
+    """The grasps' evidence with every placement the decision weighs: a second look, placements
+    consistent with the turns, the leaders' search. What ``fuse`` then makes a posterior of; kept
+    apart so that ``decision_frontier`` can weigh the same placements under other settings."""
     hits = _wide_hits(evidences, index, spec)
     consistent = turn_consistent(second_look(evidences, index, spec, hits), index, spec, hits)
-    return fuse(search_leaders(consistent, index, spec), index.models, spec)
+    return search_leaders(consistent, index, spec)
 
 
 def search_leaders(evidences: list[GraspEvidence], index: ModelIndex, spec: MatchSpec) -> list[GraspEvidence]:
