@@ -298,8 +298,12 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--oracle", action="store_true",
                    help="a diagnostic: score each grasp's points moved onto the object's true contour (the "
                         "simulator's truth), what perfect sensing would give at the same coverage")
-    f = sub.add_parser("frontier", help="how far the decision's settings move top-1 against unknowns rejected "
-                                        "(harness.decision_frontier)")
+    f = sub.add_parser("frontier", help="how far the decision's settings move top-1 against unknowns rejected",
+                       description="Place every stored episode's grasps once, decide again under 1,800 settings of "
+                                   "the decision (harness.decision_frontier) and print, as JSON, how many reach 90 "
+                                   "and 95 %% on top-1 and unknowns rejected together, the Pareto front and the "
+                                   "ceiling (known episodes whose own model leads by likelihood).",
+                       epilog="example: python -m harness.zoo_bench frontier --db zoo.sqlite --grasps 3 --oracle")
     f.add_argument("--db", required=True)
     f.add_argument("--grasps", type=int, default=3, help="weigh each episode's ok grasps among the first N")
     f.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
