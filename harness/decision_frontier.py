@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 
 from harness.recognition import probabilistic
 from harness.recognition.match import ModelIndex
-from harness.recognition.posterior import GraspEvidence, fuse, grasp_evidence
+from harness.recognition.posterior import GraspEvidence, fuse, grasp_evidence, model_log_likelihood
 from harness.spec import MatchSpec
 
 
@@ -64,9 +64,7 @@ def ceiling(episodes: list[Episode]) -> int:
 
 def _leader(evidence: tuple[GraspEvidence, ...]) -> str | None:
     names = sorted({n for g in evidence for n in g.placements})
-    totals = {n: sum(g.placements[n].log_likelihood if n in g.placements else g.missing for g in evidence)
-              for n in names}
-    return max(names, key=lambda n: totals[n]) if names else None
+    return max(names, key=lambda n: model_log_likelihood(list(evidence), n)) if names else None
 
 
 def rescored(grasp: GraspEvidence, factor: float, spec: MatchSpec) -> GraspEvidence:

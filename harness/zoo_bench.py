@@ -160,18 +160,27 @@ def episode_answer(grasps: list, max_grasps: int, index: ModelIndex, spec: Match
     return posterior.recognized, posterior.confidence, top, p, k
 
 
-def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1, 3),
-                enrolled: tuple[str, ...] | None = None, models_db: str | None = None, oracle: bool = False) -> dict:
-    """The issue's table for every stored episode, by both matchers, for each number of grasps in
-    ``max_grasps`` (the paper's matcher: one grasp), against the database's models (or those of
-    ``models_db``, or only ``enrolled``). Evidence is computed once per trial. ``oracle``: on
-    perfect points (``on_true_contour``), to tell what sensing costs from what coverage does."""
+def stored_evidence(db_path: str, spec: MatchSpec, oracle: bool = False, enrolled: tuple[str, ...] | None = None,
+                    models_db: str | None = None) -> tuple[dict, ModelIndex, dict[int, list], dict[int, str]]:
+    """What ``evaluate_db`` and ``frontier_db`` score: the models (the database's, or those of
+    ``models_db``, or only ``enrolled``), their index, each episode's ok grasps (``trial_evidence``)
+    and each episode's object."""
     db = open_db(db_path)
     catalogue = all_contours(open_db(models_db) if models_db else db)
     contours = {n: c for n, c in catalogue.items() if enrolled is None or n in enrolled}
     index = ModelIndex.build(contours, spec.spacing_mm)
     evidence = trial_evidence(db, spec, index, oracle)
     objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
+    return contours, index, evidence, objects
+
+
+def evaluate_db(db_path: str, spec: MatchSpec, max_grasps: tuple[int, ...] = (1, 3),
+                enrolled: tuple[str, ...] | None = None, models_db: str | None = None, oracle: bool = False) -> dict:
+    """The issue's table for every stored episode, by both matchers, for each number of grasps in
+    ``max_grasps`` (the paper's matcher: one grasp), against the database's models (or those of
+    ``models_db``, or only ``enrolled``). Evidence is computed once per trial. ``oracle``: on
+    perfect points (``on_true_contour``), to tell what sensing costs from what coverage does."""
+    contours, index, evidence, objects = stored_evidence(db_path, spec, oracle, enrolled, models_db)
     out = {"models": len(contours), "episodes": len(objects), "episodes_with_an_ok_grasp": len(evidence),
            "points": "true contour (oracle)" if oracle else "reconstructed"}
     meshes = mesh_names()
@@ -193,11 +202,7 @@ def frontier_db(db_path: str, spec: MatchSpec, grasps: int = 3, oracle: bool = F
     """``decision_frontier``'s figures for the stored episodes' ok grasps among the first
     ``grasps`` (all of them weighed: no early stop), placed at ``spec`` against the database's
     models; ``oracle``: on perfect points (``on_true_contour``)."""
-    db = open_db(db_path)
-    contours = all_contours(db)
-    index = ModelIndex.build(contours, spec.spacing_mm)
-    evidence = trial_evidence(db, spec, index, oracle)
-    objects = {row["id"]: row["object"] for row in db.query("select id, object from episodes")}
+    contours, index, evidence, objects = stored_evidence(db_path, spec, oracle)
     grouped: dict[str, list] = {}
     for episode, stored in sorted(evidence.items()):
         grouped.setdefault(objects[episode], []).append([g[1] for g in stored if g[0] < grasps])

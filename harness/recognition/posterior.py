@@ -117,17 +117,14 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
     scores = {UNKNOWN: np.log(spec.prior_unknown) + weight * sum(e.unknown_log_likelihood for e in evidence)}
     novel, worst = set(), {}
     for name in names:
-        total = 0.0
         for e in evidence:
             placed = e.placements.get(name)
             if placed is None:
-                total += e.missing
                 continue
-            total += placed.log_likelihood
             worst[name] = max(worst.get(name, 0.0), novelty_statistic(placed.z1, placed.z2, spec))
             if is_novel(placed.z1, placed.z2, spec):
                 novel.add(name)
-        scores[name] = log_prior_model + weight * total
+        scores[name] = log_prior_model + weight * model_log_likelihood(evidence, name)
     unplaced = max(models_enrolled - len(names), 0)
     if unplaced:
         scores[UNPLACED] = np.log(unplaced) + log_prior_model + weight * sum(e.missing for e in evidence)
@@ -141,6 +138,16 @@ def fuse(evidence: list[GraspEvidence], models_enrolled: int, spec: MatchSpec) -
     recognized = best if best is not None and ranked[best] >= spec.confidence else None
     confidence = ranked[recognized] if recognized is not None else ranked[UNKNOWN]
     return Posterior(recognized, float(confidence), ranked, frozenset(novel), worst, len(evidence), float(rest))
+
+
+def model_log_likelihood(evidence: list[GraspEvidence], name: str) -> float:
+    """A model's log-likelihood summed over the grasps: its placement's where one was placed, the
+    missing charge (``GraspEvidence.missing``) where none was."""
+    total = 0.0
+    for e in evidence:
+        placed = e.placements.get(name)
+        total += e.missing if placed is None else placed.log_likelihood
+    return total
 
 
 def grasp_weight(grasps: int, spec: MatchSpec) -> float:
